@@ -1,0 +1,5 @@
+file(GLOB RIW_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/riwslam/*.cpp)
+add_executable(riwslam ${RIW_APP_SOURCES})
+target_link_libraries(riwslam PRIVATE riw::core riw::datasets riw::segmentation riw::slam CLI11::CLI11)
+riw_target_warnings(riwslam)
+install(TARGETS riwslam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

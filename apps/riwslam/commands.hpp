@@ -1,0 +1,25 @@
+#pragma once
+// Each subcommand lives in its own cmd_*.cpp and registers itself on the root CLI11 app.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace riw::app {
+
+/// A registered subcommand: its CLI11 app and what to run once parsing succeeded.
+/// run() returns the exit code; riw::Error thrown from it becomes "error: ..." and exit 1.
+struct Command {
+  CLI::App* cli = nullptr;
+  std::function<int()> run;
+};
+
+Command addEvalCommand(CLI::App& root);
+
+/// All subcommands, in the order `riwslam --help` lists them.
+inline std::vector<Command> addAllCommands(CLI::App& root) {
+  return {addEvalCommand(root)};
+}
+
+}  // namespace riw::app

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Idempotent installer of the Debian 12 packages riwslam needs to build and test.
+# Installs only what is missing; uses sudo when not run as root.
+set -euo pipefail
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libceres-dev libpcl-dev libopencv-dev liboctomap-dev
+  libembree-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libtbb-dev libopenmpi-dev
+)
+if [[ "${RIW_WITH_TORCH:-0}" == "1" ]]; then PACKAGES+=(libtorch-dev); fi
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install_deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+echo "install_deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,51 @@
+#pragma once
+// The segmentation plugin interface: given the keyframe image and the next image, return the
+// moving-object instance masks of the keyframe. No LibTorch in this header; RiWNet and the
+// TorchScript segmenter register themselves from riw::riwnet.
+#include <riw/core/camera.hpp>
+#include <riw/core/point_cloud.hpp>
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace riw {
+
+/// What a segmenter may use besides the images (the oracle reads ground truth from here).
+struct SegmentationContext {
+  cv::Mat gt_moving_mask;        // CV_16UC1 dataset mask of frame t, may be empty
+  const PointCloud* scan = nullptr;  // frame t scan with labels, may be null
+  const KittiCalibration* calib = nullptr;  // to project labelled scan points into image_2
+};
+
+class MotionSegmenter {
+ public:
+  virtual ~MotionSegmenter() = default;
+  virtual std::string name() const = 0;
+  /// Instance masks of image_t (uint16 ids, 0 = static) with a score per instance.
+  virtual InstanceMasks segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext& ctx) = 0;
+};
+
+/// Options passed to a segmenter factory (model path, thresholds, device...).
+using SegmenterOptions = std::map<std::string, std::string>;
+using SegmenterFactory = std::function<std::unique_ptr<MotionSegmenter>(const SegmenterOptions&)>;
+
+/// Name -> factory. An explicit object (no global state): apps build one and let each plugin
+/// library add its segmenters with its own register function.
+class SegmenterRegistry {
+ public:
+  /// A registry with the built-in segmenters ("none", "oracle").
+  static SegmenterRegistry withBuiltins();
+  void add(const std::string& name, SegmenterFactory factory);
+  bool has(const std::string& name) const { return factories_.count(name) > 0; }
+  std::vector<std::string> names() const;
+  /// Throws riw::Error "unknown segmenter 'x' (known: ...)".
+  std::unique_ptr<MotionSegmenter> create(const std::string& name, const SegmenterOptions& options = {}) const;
+
+ private:
+  std::map<std::string, SegmenterFactory> factories_;
+};
+
+}  // namespace riw

@@ -1,0 +1,45 @@
+#include <riw/core/error.hpp>
+#include <riw/segmentation/motion_segmenter.hpp>
+#include <riw/segmentation/oracle_segmenter.hpp>
+
+namespace riw {
+
+namespace {
+/// Reports every pixel static: the "without masks" baseline.
+class NoneSegmenter final : public MotionSegmenter {
+ public:
+  std::string name() const override { return "none"; }
+  InstanceMasks segment(const cv::Mat& image_t, const cv::Mat&, const SegmentationContext&) override {
+    InstanceMasks m;
+    m.ids = cv::Mat::zeros(image_t.rows, image_t.cols, CV_16UC1);
+    return m;
+  }
+};
+}  // namespace
+
+SegmenterRegistry SegmenterRegistry::withBuiltins() {
+  SegmenterRegistry r;
+  r.add("none", [](const SegmenterOptions&) { return std::make_unique<NoneSegmenter>(); });
+  r.add("oracle", [](const SegmenterOptions& o) { return std::make_unique<OracleSegmenter>(o); });
+  return r;
+}
+
+void SegmenterRegistry::add(const std::string& name, SegmenterFactory factory) { factories_[name] = std::move(factory); }
+
+std::vector<std::string> SegmenterRegistry::names() const {
+  std::vector<std::string> n;
+  for (const auto& kv : factories_) n.push_back(kv.first);
+  return n;
+}
+
+std::unique_ptr<MotionSegmenter> SegmenterRegistry::create(const std::string& name, const SegmenterOptions& options) const {
+  const auto it = factories_.find(name);
+  if (it == factories_.end()) {
+    std::string known;
+    for (const auto& n : names()) known += (known.empty() ? "" : ", ") + n;
+    throw Error("unknown segmenter '" + name + "' (known: " + known + ")");
+  }
+  return it->second(options);
+}
+
+}  // namespace riw

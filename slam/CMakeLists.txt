@@ -1,0 +1,6 @@
+file(GLOB RIW_SLAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+riw_library(slam
+  SOURCES ${RIW_SLAM_SOURCES}
+  PUBLIC_DEPS riw::core riw::segmentation Ceres::ceres riw_pcl ${OCTOMAP_LIBRARIES}
+  PRIVATE_DEPS TBB::tbb)
+target_include_directories(riw_slam SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})

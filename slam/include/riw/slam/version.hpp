@@ -1,0 +1,5 @@
+#pragma once
+namespace riw::slam {
+/// Library version, "MAJOR.MINOR.PATCH".
+const char* version();
+}  // namespace riw::slam

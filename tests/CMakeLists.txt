@@ -1,0 +1,32 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(RIW_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Real KITTI test data (read-only)")
+
+add_library(riw_test_support STATIC test_support.cpp)
+target_include_directories(riw_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(riw_test_support PUBLIC GTest::gtest)
+target_compile_definitions(riw_test_support PUBLIC
+  RIW_SHARED_DATA_DIR="${RIW_SHARED_DATA_DIR}"
+  RIW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RIW_CLI_PATH="$<TARGET_FILE:riwslam>")
+
+# riw_test_suite(name): one GoogleTest executable from tests/<name>/*.cpp.
+function(riw_test_suite name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(test_${name} ${sources})
+  target_link_libraries(test_${name} PRIVATE ${ARG_DEPS} riw_test_support GTest::gtest GTest::gtest_main GTest::gmock)
+  riw_target_warnings(test_${name})
+  add_dependencies(test_${name} riwslam)
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+riw_test_suite(core DEPS riw::core)
+riw_test_suite(datasets DEPS riw::datasets)
+riw_test_suite(segmentation DEPS riw::segmentation)
+riw_test_suite(slam DEPS riw::slam riw::datasets)
+riw_test_suite(apps DEPS riw::core riw::datasets)
