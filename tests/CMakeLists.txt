@@ -14,7 +14,7 @@ target_compile_definitions(riw_test_support PUBLIC
 # riw_test_suite(name): one GoogleTest executable from tests/<name>/*.cpp.
 function(riw_test_suite name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   if(NOT sources)
     return()
   endif()
@@ -30,3 +30,16 @@ riw_test_suite(datasets DEPS riw::datasets)
 riw_test_suite(segmentation DEPS riw::segmentation)
 riw_test_suite(slam DEPS riw::slam riw::datasets)
 riw_test_suite(apps DEPS riw::core riw::datasets)
+
+# Benchmarks (Google Benchmark): tests/benchmarks/bench_<name>.cpp, one executable each.
+# They are not run by ctest; run e.g. ./build/tests/bench_synth and quote the figures.
+if(RIW_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/bench_*.cpp)
+  foreach(src ${bench_sources})
+    get_filename_component(bench ${src} NAME_WE)
+    add_executable(${bench} ${src})
+    target_link_libraries(${bench} PRIVATE riw::core riw::datasets riw::segmentation riw::slam riw_test_support benchmark::benchmark)
+    riw_target_warnings(${bench})
+  endforeach()
+endif()

@@ -15,11 +15,14 @@ struct Command {
   std::function<int()> run;
 };
 
-Command addEvalCommand(CLI::App& root);
+Command addSynthCommand(CLI::App& root);         // cmd_synth.cpp
+Command addSynthDatasetCommand(CLI::App& root);  // cmd_synth_dataset.cpp
+Command addRunCommand(CLI::App& root);           // cmd_run.cpp
+Command addEvalCommand(CLI::App& root);          // cmd_eval.cpp
 
 /// All subcommands, in the order `riwslam --help` lists them.
 inline std::vector<Command> addAllCommands(CLI::App& root) {
-  return {addEvalCommand(root)};
+  return {addSynthCommand(root), addSynthDatasetCommand(root), addRunCommand(root), addEvalCommand(root)};
 }
 
 }  // namespace riw::app
