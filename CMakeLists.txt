@@ -12,7 +12,7 @@ endif()
 
 option(RIW_BUILD_TESTS "Build the unit tests" ON)
 option(RIW_BUILD_BENCHMARKS "Build the benchmarks" ON)
-option(RIW_WITH_TORCH "Build the RiWNet target (needs LibTorch)" OFF)
+set(RIW_WITH_TORCH AUTO CACHE STRING "Build riw::riwnet with LibTorch: AUTO, ON or OFF")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RiwDependencies)
@@ -22,6 +22,9 @@ include(GNUInstallDirs)
 add_subdirectory(core)
 add_subdirectory(datasets)
 add_subdirectory(segmentation)
+if(RIW_HAVE_TORCH)
+  add_subdirectory(segmentation/riwnet)
+endif()
 add_subdirectory(slam)
 add_subdirectory(apps)
 

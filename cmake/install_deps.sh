@@ -8,7 +8,8 @@ PACKAGES=(
   libembree-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtbb-dev libopenmpi-dev
 )
-if [[ "${RIW_WITH_TORCH:-0}" == "1" ]]; then PACKAGES+=(libtorch-dev); fi
+# LibTorch (CPU) for riw::riwnet; RIW_WITH_TORCH=0 skips it (the SLAM library never needs it).
+if [[ "${RIW_WITH_TORCH:-1}" != "0" ]]; then PACKAGES+=(libtorch-dev); fi
 missing=()
 for p in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

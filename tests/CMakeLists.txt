@@ -30,6 +30,9 @@ riw_test_suite(datasets DEPS riw::datasets)
 riw_test_suite(segmentation DEPS riw::segmentation)
 riw_test_suite(slam DEPS riw::slam riw::datasets)
 riw_test_suite(apps DEPS riw::core riw::datasets)
+if(RIW_HAVE_TORCH)
+  riw_test_suite(riwnet DEPS riw::riwnet ${TORCH_LIBRARIES})
+endif()
 
 # Benchmarks (Google Benchmark): tests/benchmarks/bench_<name>.cpp, one executable each.
 # They are not run by ctest; run e.g. ./build/tests/bench_synth and quote the figures.

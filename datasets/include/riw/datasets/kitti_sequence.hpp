@@ -43,6 +43,7 @@ class KittiSequence {
   const std::vector<double>& times() const { return times_; }
   const std::vector<SE3>& groundTruth() const { return gt_; }  // empty when absent
   bool hasLabels() const { return has_labels_; }
+  bool hasVelodyne() const { return has_velodyne_; }
   bool hasImages(const std::string& variant = "image_2") const;
   bool hasMovingMasks() const;
   /// Image size of image_2 (read from the first image; 0x0 when there are none).
@@ -53,7 +54,12 @@ class KittiSequence {
   std::string imagePath(size_t i, const std::string& variant = "image_2") const;
   std::string movingMaskPath(size_t i) const;
 
-  /// Loads frame i (throws riw::Error naming the file on unreadable data).
+  /// Path of the ground-truth poses in use ("" when there are none).
+  const std::string& groundTruthPath() const { return gt_path_; }
+
+  /// Loads frame i (throws riw::Error naming the file on unreadable data). Frame.timestamp is
+  /// times.txt's value, or i * 0.1 s (KITTI's nominal 10 Hz) when the sequence has no times.txt.
+  /// With labels, scan.dynamic marks the points whose class is moving (252..259).
   Frame load(size_t i, const FrameContent& what = {}) const;
 
  private:
@@ -63,6 +69,8 @@ class KittiSequence {
   std::vector<double> times_;
   std::vector<SE3> gt_;
   bool has_labels_ = false;
+  bool has_velodyne_ = false;
+  std::string gt_path_;
   cv::Size image_size_;
 };
 

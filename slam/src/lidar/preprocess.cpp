@@ -1,0 +1,144 @@
+#include <riw/slam/lidar/preprocess.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace riw::slam::lidar {
+namespace {
+
+constexpr double kTwoPi = 2.0 * M_PI;
+
+double wrapTwoPi(double a) {
+  a = std::fmod(a, kTwoPi);
+  return a < 0 ? a + kTwoPi : a;
+}
+
+std::vector<int> ringsFromElevation(const std::vector<Eigen::Vector3f>& points, const RingConfig& config) {
+  std::vector<int> rings(points.size(), -1);
+  const double up = config.fov_up_deg * M_PI / 180.0, down = config.fov_down_deg * M_PI / 180.0;
+  const double bin = (up - down) / config.num_rings;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3f& p = points[i];
+    const double elevation = std::atan2(p.z(), std::hypot(p.x(), p.y()));
+    // Ring 0 is the top beam, as in sensor order.
+    const int r = static_cast<int>(std::floor((up - elevation) / bin));
+    if (r >= 0 && r < config.num_rings) rings[i] = r;
+  }
+  return rings;
+}
+
+/// A new ring starts where the azimuth, measured from the first point in the dominant turning
+/// direction, wraps past 2*pi back to ~0.
+std::vector<int> ringsFromOrder(const std::vector<Eigen::Vector3f>& points, int* count) {
+  std::vector<int> rings(points.size(), 0);
+  if (points.empty()) {
+    *count = 0;
+    return rings;
+  }
+  std::vector<double> azimuth(points.size());
+  for (size_t i = 0; i < points.size(); ++i) azimuth[i] = std::atan2(points[i].y(), points[i].x());
+  long increasing = 0;
+  for (size_t i = 1; i < points.size(); ++i) {
+    const double step = std::remainder(azimuth[i] - azimuth[i - 1], kTwoPi);
+    if (std::abs(step) < 0.1) increasing += step > 0 ? 1 : -1;
+  }
+  const double direction = increasing >= 0 ? 1.0 : -1.0;
+  int ring = 0;
+  double previous = 0.0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const double a = wrapTwoPi(direction * (azimuth[i] - azimuth[0]));
+    if (i > 0 && previous - a > M_PI) ++ring;
+    rings[i] = ring;
+    previous = a;
+  }
+  *count = ring + 1;
+  return rings;
+}
+
+}  // namespace
+
+size_t markMovingFromLabels(PointCloud& cloud) {
+  if (!cloud.hasLabels()) return 0;
+  cloud.dynamic.assign(cloud.size(), 0);
+  size_t n = 0;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    if (isMovingClass(labelClass(cloud.label[i]))) {
+      cloud.dynamic[i] = 1;
+      ++n;
+    }
+  }
+  return n;
+}
+
+std::vector<Eigen::Vector3f> filterPoints(const PointCloud& cloud, const PreprocessConfig& config) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(cloud.size());
+  const bool has_flags = cloud.dynamic.size() == cloud.size();
+  const double min_sq = config.min_range * config.min_range, max_sq = config.max_range * config.max_range;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.xyz[i];
+    if (!p.allFinite()) continue;
+    const double sq = p.squaredNorm();
+    if (sq < min_sq || sq > max_sq) continue;
+    if (config.drop_dynamic && has_flags && cloud.dynamic[i]) continue;
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<int> computeRings(const std::vector<Eigen::Vector3f>& points, const RingConfig& config, int* num_rings) {
+  int count = config.num_rings;
+  std::vector<int> rings;
+  if (config.mode == "order" || config.mode == "auto") {
+    rings = ringsFromOrder(points, &count);
+    const bool plausible = count >= config.num_rings / 2 && count <= config.num_rings * 3 / 2;
+    if (config.mode == "auto" && !plausible) {
+      count = config.num_rings;
+      rings = ringsFromElevation(points, config);
+    }
+  } else {
+    rings = ringsFromElevation(points, config);
+  }
+  if (num_rings) *num_rings = count;
+  return rings;
+}
+
+float sweepTime(const Eigen::Vector3f& p, const SweepTimeConfig& config) {
+  const double azimuth = std::atan2(p.y(), p.x());
+  const double start = config.start_azimuth_deg * M_PI / 180.0;
+  const double s = wrapTwoPi(config.direction * (azimuth - start)) / kTwoPi;
+  return static_cast<float>(std::min(s, 1.0 - 1e-9));
+}
+
+RingScan buildRingScan(const std::vector<Eigen::Vector3f>& points, const RingConfig& ring_config,
+                       const SweepTimeConfig& time_config) {
+  int num_rings = 0;
+  const std::vector<int> rings = computeRings(points, ring_config, &num_rings);
+  const bool keep_order = ring_config.mode != "elevation" && num_rings != ring_config.num_rings
+                              ? true
+                              : ring_config.mode == "order";
+  RingScan scan;
+  scan.points.reserve(points.size());
+  scan.time.reserve(points.size());
+  std::vector<std::vector<uint32_t>> members(std::max(num_rings, 0));
+  for (size_t i = 0; i < points.size(); ++i)
+    if (rings[i] >= 0 && rings[i] < num_rings) members[rings[i]].push_back(static_cast<uint32_t>(i));
+  scan.ring_begin.push_back(0);
+  std::vector<float> times;
+  for (auto& ring : members) {
+    times.resize(ring.size());
+    for (size_t k = 0; k < ring.size(); ++k) times[k] = sweepTime(points[ring[k]], time_config);
+    std::vector<uint32_t> order(ring.size());
+    std::iota(order.begin(), order.end(), 0u);
+    if (!keep_order) std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return times[a] < times[b]; });
+    for (uint32_t k : order) {
+      scan.points.push_back(points[ring[k]]);
+      scan.time.push_back(times[k]);
+    }
+    scan.ring_begin.push_back(static_cast<uint32_t>(scan.points.size()));
+  }
+  return scan;
+}
+
+}  // namespace riw::slam::lidar
