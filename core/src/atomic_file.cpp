@@ -72,7 +72,12 @@ void writeBytesAtomic(const std::string& path, const void* data, size_t size) {
 void writeImageAtomic(const std::string& path, const cv::Mat& image) {
   const std::string ext = fs::path(path).extension().string();
   std::vector<uchar> bytes;
-  if (!cv::imencode(ext.empty() ? ".png" : ext, image, bytes)) throwFileError(path, 0, "cannot encode image");
+  if (image.empty()) throwFileError(path, 0, "cannot encode an empty image");
+  try {
+    if (!cv::imencode(ext.empty() ? ".png" : ext, image, bytes)) throwFileError(path, 0, "cannot encode image");
+  } catch (const cv::Exception& e) {  // unknown extension, unsupported depth, ...
+    throwFileError(path, 0, "cannot encode image (" + e.err + ")");
+  }
   writeBytesAtomic(path, bytes.data(), bytes.size());
 }
 

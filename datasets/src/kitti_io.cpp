@@ -38,6 +38,7 @@ std::vector<char> readAll(const std::string& path, const char* what) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throwFileError(path, 0, std::string("cannot open ") + what);
   const std::streamsize n = in.tellg();
+  if (n < 0) throwFileError(path, 0, std::string("cannot read ") + what + " (not a regular file?)");
   in.seekg(0);
   std::vector<char> bytes(static_cast<size_t>(n));
   if (n > 0 && !in.read(bytes.data(), n)) throwFileError(path, 0, std::string("cannot read ") + what);
@@ -76,7 +77,7 @@ void writePoses(const std::string& path, const std::vector<SE3>& poses) {
     for (const SE3& T : poses) {
       const auto v = T.toKitti();
       for (int i = 0; i < 12; ++i) {
-        std::snprintf(buf, sizeof(buf), i ? " %.9e" : "%.9e", v[i]);
+        std::snprintf(buf, sizeof(buf), i ? " %.12e" : "%.12e", v[i]);
         out << buf;
       }
       out << '\n';
@@ -121,6 +122,8 @@ PointCloud readVelodyne(const std::string& path) {
   for (size_t i = 0; i < n; ++i) {
     float f[4];
     std::memcpy(f, bytes.data() + 16 * i, 16);
+    if (!std::isfinite(f[0]) || !std::isfinite(f[1]) || !std::isfinite(f[2]) || !std::isfinite(f[3]))
+      throwFileError(path, 0, "point " + std::to_string(i) + " has a non-finite value");
     cloud.push(Eigen::Vector3f(f[0], f[1], f[2]), f[3]);
   }
   return cloud;

@@ -87,20 +87,25 @@ std::vector<Eigen::Vector3f> filterPoints(const PointCloud& cloud, const Preproc
   return out;
 }
 
-std::vector<int> computeRings(const std::vector<Eigen::Vector3f>& points, const RingConfig& config, int* num_rings) {
+std::vector<int> computeRings(const std::vector<Eigen::Vector3f>& points, const RingConfig& config, int* num_rings,
+                              bool* from_order) {
   int count = config.num_rings;
+  bool ordered = false;
   std::vector<int> rings;
   if (config.mode == "order" || config.mode == "auto") {
     rings = ringsFromOrder(points, &count);
+    ordered = true;
     const bool plausible = count >= config.num_rings / 2 && count <= config.num_rings * 3 / 2;
     if (config.mode == "auto" && !plausible) {
       count = config.num_rings;
+      ordered = false;
       rings = ringsFromElevation(points, config);
     }
   } else {
     rings = ringsFromElevation(points, config);
   }
   if (num_rings) *num_rings = count;
+  if (from_order) *from_order = ordered;
   return rings;
 }
 
@@ -114,10 +119,8 @@ float sweepTime(const Eigen::Vector3f& p, const SweepTimeConfig& config) {
 RingScan buildRingScan(const std::vector<Eigen::Vector3f>& points, const RingConfig& ring_config,
                        const SweepTimeConfig& time_config) {
   int num_rings = 0;
-  const std::vector<int> rings = computeRings(points, ring_config, &num_rings);
-  const bool keep_order = ring_config.mode != "elevation" && num_rings != ring_config.num_rings
-                              ? true
-                              : ring_config.mode == "order";
+  bool keep_order = false;
+  const std::vector<int> rings = computeRings(points, ring_config, &num_rings, &keep_order);
   RingScan scan;
   scan.points.reserve(points.size());
   scan.time.reserve(points.size());

@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -42,8 +43,10 @@ class ConfigReader {
   template <typename T>
   ConfigReader& get(const std::string& key, T& value, T lo, T hi) {
     get(key, value);
-    if (value < lo || value > hi) {
-      failKey(key, "'" + path(key) + "' out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (!(value >= lo && value <= hi)) {  // written so that NaN fails too
+      std::ostringstream msg;
+      msg << "'" << path(key) << "' = " << value << " is out of range [" << lo << ", " << hi << "]";
+      failKey(key, msg.str());
     }
     return *this;
   }

@@ -11,13 +11,15 @@ namespace riw::kitti {
 
 /// poses/XX.txt: one row-major 3x4 [R|t] per line (T_world_cam0), 12 finite numbers.
 std::vector<SE3> readPoses(const std::string& path);
-/// Written with %e like the devkit (full double round trip uses %.12e).
+/// Written in the devkit's %e style with 12 decimals (%.12e), so a write/read round trip keeps
+/// poses to ~1e-12 relative.
 void writePoses(const std::string& path, const std::vector<SE3>& poses);
 /// times.txt: one timestamp (seconds) per line.
 std::vector<double> readTimes(const std::string& path);
 void writeTimes(const std::string& path, const std::vector<double>& times);
 
-/// velodyne/NNNNNN.bin: float32 x, y, z, reflectance. Size must be a multiple of 16 bytes.
+/// velodyne/NNNNNN.bin: float32 x, y, z, reflectance. Size must be a multiple of 16 bytes and
+/// every value finite (a NaN point is an error naming the file and the point index).
 PointCloud readVelodyne(const std::string& path);
 void writeVelodyne(const std::string& path, const PointCloud& cloud);
 /// labels/NNNNNN.label: uint32 per point; expected_points > 0 checks the count.

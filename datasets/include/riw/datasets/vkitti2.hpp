@@ -37,6 +37,7 @@ namespace riw::vkitti2 {
 
 /// One row of bbox.txt.
 struct BBox {
+  long line = 0;  // source line (0 when not read from a file)
   int frame = 0, camera = 0, track = 0;
   int left = 0, right = 0, top = 0, bottom = 0;  // inclusive pixel bounds
   long number_pixels = 0;
@@ -46,6 +47,7 @@ struct BBox {
 
 /// One row of pose.txt: the object's pose in world and camera space.
 struct ObjectPose {
+  long line = 0;  // source line (0 when not read from a file)
   int frame = 0, camera = 0, track = 0;
   double alpha = 0;
   double width = 0, height = 0, length = 0;
@@ -60,18 +62,21 @@ struct ObjectPose {
 
 /// One row of info.txt.
 struct ObjectInfo {
+  long line = 0;  // source line (0 when not read from a file)
   int track = 0;
   std::string label = "Car", model = "Sedan4Door", color = "Black";
 };
 
 /// One row of intrinsic.txt.
 struct Intrinsics {
+  long line = 0;  // source line (0 when not read from a file)
   int frame = 0, camera = 0;
   double fx = 0, fy = 0, cx = 0, cy = 0;
 };
 
 /// One row of extrinsic.txt: T_camera_world.
 struct Extrinsics {
+  long line = 0;  // source line (0 when not read from a file)
   int frame = 0, camera = 0;
   SE3 T_cam_world;
 };

@@ -25,9 +25,11 @@ constexpr uint16_t kCar = 10;          // parked (static) car
 constexpr uint16_t kRoad = 40;         // road surface
 constexpr uint16_t kSidewalk = 48;     // sidewalk / kerb
 constexpr uint16_t kBuilding = 50;     // building facade and roof
+constexpr uint16_t kFence = 51;        // highway guard rails / median barrier
 constexpr uint16_t kLaneMarking = 60;  // painted lane marking (SemanticKITTI "lane-marking")
 constexpr uint16_t kVegetation = 70;   // tree crowns, hedges
 constexpr uint16_t kTrunk = 71;        // tree trunks
+constexpr uint16_t kTerrain = 72;      // grass / ground between roads and buildings
 constexpr uint16_t kPole = 80;         // lamp / sign poles
 constexpr uint16_t kMovingCar = 252;   // car moving at the frame time
 }  // namespace cls

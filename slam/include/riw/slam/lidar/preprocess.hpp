@@ -52,9 +52,10 @@ size_t markMovingFromLabels(PointCloud& cloud);
 std::vector<Eigen::Vector3f> filterPoints(const PointCloud& cloud, const PreprocessConfig& config);
 
 /// Ring index per point (in input order), -1 for points outside the vertical field of view.
-/// `points` must be in sensor order for mode "order". Returns also the ring count used.
+/// `points` must be in sensor order for mode "order". Reports the ring count used and whether
+/// the rings came from the point order (then each ring is in acquisition order already).
 std::vector<int> computeRings(const std::vector<Eigen::Vector3f>& points, const RingConfig& config,
-                              int* num_rings = nullptr);
+                              int* num_rings = nullptr, bool* from_order = nullptr);
 
 /// Sweep fraction of a point from its azimuth.
 float sweepTime(const Eigen::Vector3f& p, const SweepTimeConfig& config);

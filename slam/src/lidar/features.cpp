@@ -1,0 +1,115 @@
+#include <riw/slam/lidar/features.hpp>
+#include <riw/slam/lidar/voxel_filter.hpp>
+
+#include <algorithm>
+#include <numeric>
+
+namespace riw::slam::lidar {
+namespace {
+
+enum Label : int8_t { kUnlabelled = 0, kLessSharp = 1, kSharp = 2, kFlat = -1 };
+
+/// Marks points that can't be trusted (Fig. 4 of the paper) as already picked:
+/// (b) points on the far side of a depth discontinuity, which may be occluded next sweep, and
+/// (a) points on surfaces nearly parallel to the beam, whose ring neighbours are far away.
+void rejectUnreliable(const Eigen::Vector3f* p, int n, const FeatureConfig& c, std::vector<uint8_t>& picked) {
+  const int k = c.neighbours;
+  for (int i = k; i < n - k - 1; ++i) {
+    const float gap_sq = (p[i + 1] - p[i]).squaredNorm();
+    if (gap_sq > c.occlusion_sq_gap) {
+      const float d1 = p[i].norm(), d2 = p[i + 1].norm();
+      if (d1 > d2) {
+        // p[i] is behind p[i + 1]: compare at equal depth to tell a real gap from a slope.
+        if ((p[i + 1] - p[i] * (d2 / d1)).norm() / d2 < c.occlusion_ratio)
+          for (int l = 0; l <= k; ++l) picked[i - l] = 1;
+      } else {
+        if ((p[i + 1] * (d1 / d2) - p[i]).norm() / d1 < c.occlusion_ratio)
+          for (int l = 1; l <= k + 1; ++l) picked[i + l] = 1;
+      }
+    }
+    const float prev_sq = (p[i] - p[i - 1]).squaredNorm();
+    const float range_sq = p[i].squaredNorm();
+    if (gap_sq > c.parallel_ratio * range_sq && prev_sq > c.parallel_ratio * range_sq) picked[i] = 1;
+  }
+}
+
+/// Suppresses the neighbours of a picked point along the ring while they stay close together.
+void suppressNeighbours(const Eigen::Vector3f* p, int n, int i, const FeatureConfig& c, std::vector<uint8_t>& picked) {
+  picked[i] = 1;
+  for (int l = 1; l <= c.neighbours && i + l < n; ++l) {
+    if ((p[i + l] - p[i + l - 1]).squaredNorm() > c.suppress_sq_dist) break;
+    picked[i + l] = 1;
+  }
+  for (int l = 1; l <= c.neighbours && i - l >= 0; ++l) {
+    if ((p[i - l] - p[i - l + 1]).squaredNorm() > c.suppress_sq_dist) break;
+    picked[i - l] = 1;
+  }
+}
+
+void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureConfig& c, LoamFeatures& out,
+                 FeatureSet& less_flat_raw) {
+  const int k = c.neighbours;
+  if (n < 2 * k + 1 + c.sectors) return;
+  std::vector<float> curvature(n, 0.f);
+  for (int i = k; i < n - k; ++i) curvature[i] = static_cast<float>(smoothness(p, i, k));
+  std::vector<uint8_t> picked(n, 0);
+  std::vector<int8_t> label(n, kUnlabelled);
+  rejectUnreliable(p, n, c, picked);
+
+  std::vector<int> order;
+  for (int s = 0; s < c.sectors; ++s) {
+    const int begin = k + (n - 2 * k) * s / c.sectors;
+    const int end = k + (n - 2 * k) * (s + 1) / c.sectors;
+    if (end <= begin) continue;
+    order.resize(end - begin);
+    std::iota(order.begin(), order.end(), begin);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return curvature[a] < curvature[b]; });
+
+    int sharp = 0;
+    for (auto it = order.rbegin(); it != order.rend(); ++it) {
+      const int i = *it;
+      if (curvature[i] <= c.edge_threshold) break;
+      if (picked[i]) continue;
+      if (++sharp > c.max_less_sharp) break;
+      label[i] = sharp <= c.max_sharp ? kSharp : kLessSharp;
+      if (label[i] == kSharp) out.sharp.push(p[i], t[i]);
+      out.less_sharp.push(p[i], t[i]);
+      suppressNeighbours(p, n, i, c, picked);
+    }
+    int flat = 0;
+    for (int i : order) {
+      if (curvature[i] >= c.plane_threshold) break;
+      if (picked[i]) continue;
+      label[i] = kFlat;
+      out.flat.push(p[i], t[i]);
+      suppressNeighbours(p, n, i, c, picked);
+      if (++flat >= c.max_flat) break;
+    }
+    // Everything in the sector that is not an edge is a candidate planar point for mapping.
+    for (int i = begin; i < end; ++i)
+      if (label[i] <= kUnlabelled && curvature[i] < c.plane_threshold) less_flat_raw.push(p[i], t[i]);
+  }
+}
+
+}  // namespace
+
+double smoothness(const Eigen::Vector3f* ring, int i, int k) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d pi = ring[i].cast<double>();
+  for (int j = 1; j <= k; ++j) sum += ring[i - j].cast<double>() + ring[i + j].cast<double>() - 2.0 * pi;
+  return sum.squaredNorm();
+}
+
+LoamFeatures extractFeatures(const RingScan& scan, const FeatureConfig& config) {
+  LoamFeatures out;
+  FeatureSet less_flat_raw;
+  for (size_t r = 0; r < scan.numRings(); ++r) {
+    const uint32_t b = scan.ring_begin[r], e = scan.ring_begin[r + 1];
+    extractRing(scan.points.data() + b, scan.time.data() + b, static_cast<int>(e - b), config, out, less_flat_raw);
+  }
+  for (uint32_t i : voxelDownsampleIndices(less_flat_raw.points, config.less_flat_voxel))
+    out.less_flat.push(less_flat_raw.points[i], less_flat_raw.time[i]);
+  return out;
+}
+
+}  // namespace riw::slam::lidar

@@ -1,0 +1,40 @@
+#include <riw/slam/lidar/voxel_filter.hpp>
+
+#include <cmath>
+#include <numeric>
+#include <unordered_set>
+
+namespace riw::slam::lidar {
+
+uint64_t voxelKey(const Eigen::Vector3f& p, float inv_voxel_size) {
+  constexpr int64_t kOffset = 1 << 20;
+  constexpr uint64_t kMask = (1u << 21) - 1;
+  auto axis = [&](float v) {
+    return static_cast<uint64_t>(static_cast<int64_t>(std::floor(v * inv_voxel_size)) + kOffset) & kMask;
+  };
+  return (axis(p.x()) << 42) | (axis(p.y()) << 21) | axis(p.z());
+}
+
+std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>& points, double voxel_size) {
+  std::vector<uint32_t> kept;
+  if (voxel_size <= 0) {
+    kept.resize(points.size());
+    std::iota(kept.begin(), kept.end(), 0u);
+    return kept;
+  }
+  const float inv = static_cast<float>(1.0 / voxel_size);
+  std::unordered_set<uint64_t> occupied;
+  occupied.reserve(points.size());
+  kept.reserve(points.size() / 2);
+  for (size_t i = 0; i < points.size(); ++i)
+    if (occupied.insert(voxelKey(points[i], inv)).second) kept.push_back(static_cast<uint32_t>(i));
+  return kept;
+}
+
+std::vector<Eigen::Vector3f> voxelDownsample(const std::vector<Eigen::Vector3f>& points, double voxel_size) {
+  std::vector<Eigen::Vector3f> out;
+  for (uint32_t i : voxelDownsampleIndices(points, voxel_size)) out.push_back(points[i]);
+  return out;
+}
+
+}  // namespace riw::slam::lidar

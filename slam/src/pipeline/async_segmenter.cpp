@@ -1,0 +1,85 @@
+#include <riw/core/error.hpp>
+#include <riw/core/timing.hpp>
+#include <riw/slam/pipeline/async_segmenter.hpp>
+
+namespace riw::slam {
+
+AsyncSegmenter::AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter)
+    : segmenter_(std::move(segmenter)), name_(segmenter_ ? segmenter_->name() : "none") {
+  if (!segmenter_) throw Error("AsyncSegmenter needs a segmenter");
+  worker_ = std::thread([this] { workerLoop(); });
+}
+
+AsyncSegmenter::~AsyncSegmenter() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  work_cv_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+void AsyncSegmenter::submit(SegmentationRequest request) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(request));
+    ++in_flight_;
+  }
+  work_cv_.notify_one();
+}
+
+std::optional<SegmentationResult> AsyncSegmenter::poll(size_t id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = done_.find(id);
+  if (it == done_.end()) return std::nullopt;
+  SegmentationResult r = std::move(it->second);
+  done_.erase(it);
+  return r;
+}
+
+SegmentationResult AsyncSegmenter::wait(size_t id) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  done_cv_.wait(lock, [&] { return done_.count(id) > 0; });
+  SegmentationResult r = std::move(done_[id]);
+  done_.erase(id);
+  return r;
+}
+
+size_t AsyncSegmenter::pending() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return in_flight_;
+}
+
+void AsyncSegmenter::workerLoop() {
+  for (;;) {
+    SegmentationRequest req;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping and drained
+      req = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    SegmentationResult res;
+    res.keyframe_id = req.keyframe_id;
+    Stopwatch watch;
+    try {
+      SegmentationContext ctx;
+      ctx.gt_moving_mask = req.gt_moving_mask;
+      ctx.scan = req.scan.get();
+      ctx.calib = req.calib.get();
+      res.masks = segmenter_->segment(req.image_t, req.image_t1, ctx);
+    } catch (const std::exception& e) {
+      res.error = e.what();
+    }
+    res.elapsed_ms = watch.elapsedMs();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_[res.keyframe_id] = std::move(res);
+      --in_flight_;
+    }
+    done_cv_.notify_all();
+  }
+}
+
+}  // namespace riw::slam

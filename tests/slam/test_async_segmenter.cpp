@@ -1,0 +1,88 @@
+#include <riw/segmentation/oracle_segmenter.hpp>
+#include <riw/slam/pipeline/async_segmenter.hpp>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+namespace riw::slam {
+namespace {
+
+/// Marks a square whose corner is the keyframe id; sleeps to make the work visibly async.
+class SlowSquareSegmenter final : public MotionSegmenter {
+ public:
+  explicit SlowSquareSegmenter(std::atomic<int>* calls) : calls_(calls) {}
+  std::string name() const override { return "square"; }
+  InstanceMasks segment(const cv::Mat& a, const cv::Mat&, const SegmentationContext&) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ++*calls_;
+    InstanceMasks m;
+    m.ids = cv::Mat::zeros(a.size(), CV_16UC1);
+    const int k = a.at<uint8_t>(0, 0);
+    m.ids(cv::Rect(k, k, 4, 4)).setTo(static_cast<uint16_t>(k + 1));
+    m.scores[static_cast<uint16_t>(k + 1)] = 1.f;
+    return m;
+  }
+  std::atomic<int>* calls_;
+};
+
+class ThrowingSegmenter final : public MotionSegmenter {
+ public:
+  std::string name() const override { return "throws"; }
+  InstanceMasks segment(const cv::Mat&, const cv::Mat&, const SegmentationContext&) override {
+    throw std::runtime_error("model exploded");
+  }
+};
+
+TEST(AsyncSegmenter, ResultsArriveByKeyframeIdWithoutBlockingSubmit) {
+  std::atomic<int> calls{0};
+  AsyncSegmenter seg(std::make_unique<SlowSquareSegmenter>(&calls));
+  for (size_t k = 0; k < 5; ++k) {
+    SegmentationRequest r;
+    r.keyframe_id = k;
+    r.image_t = cv::Mat(20, 20, CV_8UC1, cv::Scalar(static_cast<int>(k)));
+    seg.submit(std::move(r));
+  }
+  // submit() only queues: five 20 ms requests cannot all have run when it returns.
+  EXPECT_LT(calls.load(), 5);
+  for (size_t k : {3u, 0u, 4u, 1u, 2u}) {
+    const SegmentationResult r = seg.wait(k);
+    EXPECT_EQ(r.keyframe_id, k);
+    EXPECT_TRUE(r.error.empty());
+    EXPECT_EQ(r.masks.ids.at<uint16_t>(static_cast<int>(k) + 1, static_cast<int>(k) + 1), k + 1);
+    EXPECT_EQ(r.masks.ids.at<uint16_t>(19, 19), 0);
+  }
+  EXPECT_EQ(calls.load(), 5);
+  EXPECT_EQ(seg.pending(), 0u);
+  EXPECT_FALSE(seg.poll(2).has_value());  // already taken
+}
+
+TEST(AsyncSegmenter, ErrorsAreReportedNotThrownAcrossThreads) {
+  AsyncSegmenter seg(std::make_unique<ThrowingSegmenter>());
+  SegmentationRequest r;
+  r.keyframe_id = 7;
+  r.image_t = cv::Mat::zeros(4, 4, CV_8UC3);
+  seg.submit(r);
+  const SegmentationResult res = seg.wait(7);
+  EXPECT_NE(res.error.find("model exploded"), std::string::npos);
+  EXPECT_TRUE(res.masks.ids.empty());
+}
+
+TEST(AsyncSegmenter, OracleUsesTheDatasetMask) {
+  AsyncSegmenter seg(std::make_unique<OracleSegmenter>());
+  SegmentationRequest r;
+  r.keyframe_id = 1;
+  r.image_t = cv::Mat::zeros(10, 10, CV_8UC3);
+  r.gt_moving_mask = cv::Mat::zeros(10, 10, CV_16UC1);
+  r.gt_moving_mask.at<uint16_t>(2, 3) = 9;
+  seg.submit(r);
+  const auto res = seg.wait(1);
+  EXPECT_EQ(res.masks.ids.at<uint16_t>(2, 3), 9);
+  EXPECT_EQ(res.masks.scores.count(9), 1u);
+  EXPECT_EQ(cv::countNonZero(res.masks.ids), 1);
+}
+
+}  // namespace
+}  // namespace riw::slam
