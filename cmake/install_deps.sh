@@ -6,7 +6,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libceres-dev libpcl-dev libopencv-dev liboctomap-dev
   libembree-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libtbb-dev libopenmpi-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libtbb-dev libopenmpi-dev libpng-dev
 )
 # LibTorch (CPU) for riw::riwnet; RIW_WITH_TORCH=0 skips it (the SLAM library never needs it).
 if [[ "${RIW_WITH_TORCH:-1}" != "0" ]]; then PACKAGES+=(libtorch-dev); fi

@@ -46,3 +46,18 @@ if(RIW_BUILD_BENCHMARKS)
     riw_target_warnings(${bench})
   endforeach()
 endif()
+
+# Install test: `cmake --install` this build into a fresh prefix, then configure, build and run a
+# tiny consumer project (tests/install_consumer) that does find_package(riwslam) and links riw::slam.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer_test
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DC_COMPILER=${CMAKE_C_COMPILER}
+    -DCONFIG=$<CONFIG>
+    "-DEXTRA_PREFIX_PATH=${CMAKE_PREFIX_PATH}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run_install_test.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 600 LABELS install)

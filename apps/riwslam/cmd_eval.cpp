@@ -6,6 +6,7 @@
 #include <riw/core/timing.hpp>
 #include <riw/datasets/kitti_io.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,7 @@ struct EvalOptions {
   bool json = false;
   std::string plot_dir;
   double rpe_delta_m = 100.0;
+  std::vector<double> lengths_m{100, 200, 300, 400, 500, 600, 700, 800};
   bool sim3 = false;
 };
 
@@ -68,28 +70,40 @@ slam::Trajectory loadEstimate(const std::string& file, const std::string& gt_fil
 
 int runEval(const EvalOptions& opt) {
   EvalReportInput in;
+  std::set<std::string> names;
+  for (const std::string& spec : opt.estimates) {
+    EvaluatedEstimate e;
+    std::tie(e.name, e.file) = parseEstimateSpec(spec);
+    if (e.name.empty() || !names.insert(e.name).second) {  // a usage error: exit code 2
+      std::fprintf(stderr, "error: --est %s: the name '%s' is %s; name the estimates with --est NAME=FILE\n",
+                   spec.c_str(), e.name.c_str(), e.name.empty() ? "empty" : "used twice");
+      return 2;
+    }
+    in.estimates.push_back(std::move(e));
+  }
+
   in.gt_file = opt.gt;
   in.gt = kitti::readPoses(opt.gt);
   if (in.gt.empty()) throwFileError(opt.gt, 0, "no poses");
   in.config.rpe_delta_m = opt.rpe_delta_m;
   in.config.with_sim3 = opt.sim3;
-
-  std::set<std::string> names;
-  for (const std::string& spec : opt.estimates) {
-    EvaluatedEstimate e;
-    std::tie(e.name, e.file) = parseEstimateSpec(spec);
-    if (e.name.empty()) throw Error("--est " + spec + ": empty estimate name");
-    if (!names.insert(e.name).second)
-      throw Error("--est " + spec + ": the name '" + e.name + "' is used twice; name them with --est NAME=FILE");
-    e.poses = loadEstimate(e.file, opt.gt, in.gt.size());
-    in.estimates.push_back(std::move(e));
-  }
+  in.config.kitti.lengths_m = opt.lengths_m;
+  for (auto& e : in.estimates) e.poses = loadEstimate(e.file, opt.gt, in.gt.size());
 
   for (auto& e : in.estimates) {
     Stopwatch watch;
     e.metrics = slam::evaluateTrajectory(in.gt, e.poses, in.config);
     spdlog::debug("eval: {} evaluated in {:.1f} ms ({} segments)", e.name, watch.elapsedMs(), e.metrics.kitti.num_segments);
   }
+
+  const double gt_length = in.estimates.front().metrics.gt_length_m;
+  if (in.estimates.front().metrics.kitti.num_segments == 0)
+    spdlog::warn("eval: the ground truth is {:.1f} m long, shorter than the shortest segment length ({} m): "
+                 "t_err and r_err are n/a (see --lengths)",
+                 gt_length, *std::min_element(opt.lengths_m.begin(), opt.lengths_m.end()));
+  if (in.estimates.front().metrics.rpe_delta.num_pairs == 0)
+    spdlog::warn("eval: the ground truth is {:.1f} m long, shorter than --rpe-delta {} m: RPEd is n/a", gt_length,
+                 opt.rpe_delta_m);
 
   if (!opt.plot_dir.empty())
     for (const std::string& path : writeEvalPlots(opt.plot_dir, in)) spdlog::info("eval: wrote {}", path);
@@ -117,10 +131,17 @@ Command addEvalCommand(CLI::App& root) {
                     "(default: the file stem). Repeat to compare several estimates")
       ->required()
       ->take_all();
-  c.cli->add_flag("--json", opt->json, "Print one JSON object (see eval_report.hpp for the layout) instead of a table");
+  c.cli->add_flag("--json", opt->json, "Print one JSON object instead of the table: {ground_truth, config, estimates: {NAME: {t_err_percent, "
+                    "r_err_deg_per_100m, num_segments, rpe_frame_*, rpe_delta_*, ate_*, per_length}}}; NaN -> null");
   c.cli->add_option("--plot", opt->plot_dir,
                     "Write trajectories.png, translation_error.png and rotation_error.png into this directory");
   c.cli->add_option("--rpe-delta", opt->rpe_delta_m, "Path distance of the distance-based RPE, metres")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c.cli->add_option("--lengths", opt->lengths_m,
+                    "Segment lengths of the KITTI metric, metres, comma separated (the benchmark uses "
+                    "100..800; shorter ones suit short sequences)")
+      ->delimiter(',')
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   c.cli->add_flag("--sim3", opt->sim3, "Also report ATE after Sim(3) (scale-aware) Umeyama alignment, and the scale");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -37,6 +38,8 @@ bool blank(const std::string& line) { return line.find_first_not_of(" \t\r") == 
 std::vector<char> readAll(const std::string& path, const char* what) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throwFileError(path, 0, std::string("cannot open ") + what);
+  std::error_code ec;  // a directory opens too, and reports a bogus size
+  if (!std::filesystem::is_regular_file(path, ec)) throwFileError(path, 0, std::string("not a regular file, expected a ") + what);
   const std::streamsize n = in.tellg();
   if (n < 0) throwFileError(path, 0, std::string("cannot read ") + what + " (not a regular file?)");
   in.seekg(0);

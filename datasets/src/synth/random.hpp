@@ -25,6 +25,14 @@ inline double hashToNormal(uint64_t h) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
 }
 
+/// Approximately standard normal from one hash: the sum of four 16-bit uniforms (Irwin-Hall),
+/// rescaled to unit variance. Much cheaper than Box-Muller; tails end at +-3.46 sigma.
+inline float hashToNormalFast(uint64_t h) {
+  const float s = static_cast<float>(h & 0xFFFFu) + static_cast<float>((h >> 16) & 0xFFFFu) +
+                  static_cast<float>((h >> 32) & 0xFFFFu) + static_cast<float>(h >> 48);
+  return (s * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
+}
+
 /// Sequential generator for the scene layout.
 class Rng {
  public:

@@ -3,15 +3,20 @@
 #include <algorithm>
 #include <cmath>
 
-#include "random.hpp"
 
 namespace riw::synth {
 namespace {
 
+/// Cheap integer lattice hash (a few multiply-xorshift rounds) -> [0, 1).
 float latticeValue(int x, int y, int z, uint32_t seed) {
-  const uint64_t h = hash3(static_cast<uint64_t>(static_cast<uint32_t>(x)) | (static_cast<uint64_t>(seed) << 32),
-                           static_cast<uint64_t>(static_cast<uint32_t>(y)), static_cast<uint64_t>(static_cast<uint32_t>(z)));
-  return static_cast<float>(h >> 40) * (1.0f / 16777216.0f);
+  uint32_t h = static_cast<uint32_t>(x) * 0x8DA6B343u ^ static_cast<uint32_t>(y) * 0xD8163841u ^
+               static_cast<uint32_t>(z) * 0xCB1AB31Fu ^ seed * 0x9E3779B9u;
+  h ^= h >> 16;
+  h *= 0x7FEB352Du;
+  h ^= h >> 15;
+  h *= 0x846CA68Bu;
+  h ^= h >> 16;
+  return static_cast<float>(h >> 8) * (1.0f / 16777216.0f);
 }
 float smooth(float t) { return t * t * (3.0f - 2.0f * t); }
 float hash2(int a, int b, uint32_t seed) { return latticeValue(a, b, 7919, seed); }

@@ -41,7 +41,8 @@ double puddleWetness(double x, double y, const RainConfig& c, uint64_t seed) {
   return 0.5 + 0.5 * smoothstep(threshold - 0.04, threshold + 0.04, n);
 }
 
-/// Wet road on `img` (in place): L' = L*lerp(1, wet_albedo, w) + w*wet_specular*F*sky.
+/// Wet road on `img` (in place): L' = L*lerp(1, wet_albedo, w) + w^2*wet_specular*F*sky (the
+/// reflection is glossy and weak on a damp road, mirror-like on puddles).
 void wetRoad(const WeatherInput& in, const RainConfig& c, uint64_t seed, cv::Mat& img, cv::Mat& wetness) {
   wetness = cv::Mat::zeros(img.size(), CV_32F);
   if (in.road_mask.empty()) return;
@@ -74,7 +75,7 @@ void wetRoad(const WeatherInput& in, const RainConfig& c, uint64_t seed, cv::Mat
           }
         }
         const double albedo = 1.0 + w * (c.wet_albedo - 1.0);
-        const double spec = w * c.wet_specular * schlickFresnel(cos_theta, kWaterF0);
+        const double spec = w * w * c.wet_specular * schlickFresnel(cos_theta, kWaterF0);
         for (int k = 0; k < 3; ++k) px[x][k] = static_cast<float>(px[x][k] * albedo + spec * c.reflected_sky[k]);
         wet[x] = static_cast<float>(w);
       }

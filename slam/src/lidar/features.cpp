@@ -1,8 +1,10 @@
 #include <riw/slam/lidar/features.hpp>
 #include <riw/slam/lidar/voxel_filter.hpp>
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
-#include <numeric>
+
 
 namespace riw::slam::lidar {
 namespace {
@@ -46,8 +48,8 @@ void suppressNeighbours(const Eigen::Vector3f* p, int n, int i, const FeatureCon
   }
 }
 
-void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureConfig& c, LoamFeatures& out,
-                 FeatureSet& less_flat_raw) {
+/// Features of one ring; less_flat is filled before its voxel filter.
+void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureConfig& c, LoamFeatures& out) {
   const int k = c.neighbours;
   if (n < 2 * k + 1 + c.sectors) return;
   std::vector<float> curvature(n, 0.f);
@@ -56,19 +58,19 @@ void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureC
   std::vector<int8_t> label(n, kUnlabelled);
   rejectUnreliable(p, n, c, picked);
 
-  std::vector<int> order;
+  std::vector<int> candidates;
   for (int s = 0; s < c.sectors; ++s) {
     const int begin = k + (n - 2 * k) * s / c.sectors;
     const int end = k + (n - 2 * k) * (s + 1) / c.sectors;
     if (end <= begin) continue;
-    order.resize(end - begin);
-    std::iota(order.begin(), order.end(), begin);
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return curvature[a] < curvature[b]; });
 
+    // Edges: the sharpest points above the threshold, sharpest first.
+    candidates.clear();
+    for (int i = begin; i < end; ++i)
+      if (curvature[i] > c.edge_threshold) candidates.push_back(i);
+    std::sort(candidates.begin(), candidates.end(), [&](int a, int b) { return curvature[a] > curvature[b]; });
     int sharp = 0;
-    for (auto it = order.rbegin(); it != order.rend(); ++it) {
-      const int i = *it;
-      if (curvature[i] <= c.edge_threshold) break;
+    for (int i : candidates) {
       if (picked[i]) continue;
       if (++sharp > c.max_less_sharp) break;
       label[i] = sharp <= c.max_sharp ? kSharp : kLessSharp;
@@ -76,18 +78,31 @@ void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureC
       out.less_sharp.push(p[i], t[i]);
       suppressNeighbours(p, n, i, c, picked);
     }
+    // Planes: the flattest points below the threshold. Only the first few are needed, so
+    // sort a prefix and widen it when picks run out.
+    candidates.clear();
+    for (int i = begin; i < end; ++i)
+      if (curvature[i] < c.plane_threshold) candidates.push_back(i);
+    auto flatter = [&](int a, int b) { return curvature[a] < curvature[b]; };
     int flat = 0;
-    for (int i : order) {
-      if (curvature[i] >= c.plane_threshold) break;
+    size_t sorted = 0;
+    for (size_t j = 0; j < candidates.size() && flat < c.max_flat; ++j) {
+      if (j == sorted) {
+        const size_t upto = std::min(candidates.size(), std::max<size_t>(4 * sorted, 32));
+        std::nth_element(candidates.begin() + sorted, candidates.begin() + (upto - 1), candidates.end(), flatter);
+        std::sort(candidates.begin() + sorted, candidates.begin() + upto, flatter);
+        sorted = upto;
+      }
+      const int i = candidates[j];
       if (picked[i]) continue;
       label[i] = kFlat;
       out.flat.push(p[i], t[i]);
       suppressNeighbours(p, n, i, c, picked);
-      if (++flat >= c.max_flat) break;
+      ++flat;
     }
     // Everything in the sector that is not an edge is a candidate planar point for mapping.
     for (int i = begin; i < end; ++i)
-      if (label[i] <= kUnlabelled && curvature[i] < c.plane_threshold) less_flat_raw.push(p[i], t[i]);
+      if (label[i] <= kUnlabelled && curvature[i] < c.plane_threshold) out.less_flat.push(p[i], t[i]);
   }
 }
 
@@ -101,11 +116,24 @@ double smoothness(const Eigen::Vector3f* ring, int i, int k) {
 }
 
 LoamFeatures extractFeatures(const RingScan& scan, const FeatureConfig& config) {
+  // Rings are independent: extract in parallel, merge in ring order (deterministic output).
+  const size_t rings = scan.numRings();
+  std::vector<LoamFeatures> per_ring(rings);
+  tbb::parallel_for(size_t{0}, rings, [&](size_t r) {
+    const uint32_t b = scan.ring_begin[r], e = scan.ring_begin[r + 1];
+    extractRing(scan.points.data() + b, scan.time.data() + b, static_cast<int>(e - b), config, per_ring[r]);
+  });
   LoamFeatures out;
   FeatureSet less_flat_raw;
-  for (size_t r = 0; r < scan.numRings(); ++r) {
-    const uint32_t b = scan.ring_begin[r], e = scan.ring_begin[r + 1];
-    extractRing(scan.points.data() + b, scan.time.data() + b, static_cast<int>(e - b), config, out, less_flat_raw);
+  auto append = [](FeatureSet& to, const FeatureSet& from) {
+    to.points.insert(to.points.end(), from.points.begin(), from.points.end());
+    to.time.insert(to.time.end(), from.time.begin(), from.time.end());
+  };
+  for (const LoamFeatures& f : per_ring) {
+    append(out.sharp, f.sharp);
+    append(out.less_sharp, f.less_sharp);
+    append(out.flat, f.flat);
+    append(less_flat_raw, f.less_flat);
   }
   for (uint32_t i : voxelDownsampleIndices(less_flat_raw.points, config.less_flat_voxel))
     out.less_flat.push(less_flat_raw.points[i], less_flat_raw.time[i]);

@@ -1,6 +1,8 @@
 #include <riw/slam/lidar/local_map.hpp>
 #include <riw/slam/lidar/voxel_filter.hpp>
 
+#include <tbb/parallel_invoke.h>
+
 #include <unordered_map>
 
 namespace riw::slam::lidar {
@@ -57,8 +59,8 @@ void LocalMap::insert(const std::vector<Eigen::Vector3f>& edges, const std::vect
   const float max_distance = static_cast<float>(config_.max_distance);
   edge_grid_->prune(centre, max_distance);
   plane_grid_->prune(centre, max_distance);
-  edge_tree_.build(edge_grid_->points());
-  plane_tree_.build(plane_grid_->points());
+  tbb::parallel_invoke([&] { edge_tree_.build(edge_grid_->points()); },
+                       [&] { plane_tree_.build(plane_grid_->points()); });
 }
 
 void LocalMap::clear() {

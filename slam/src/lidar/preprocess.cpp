@@ -30,23 +30,21 @@ std::vector<int> ringsFromElevation(const std::vector<Eigen::Vector3f>& points, 
 
 /// A new ring starts where the azimuth, measured from the first point in the dominant turning
 /// direction, wraps past 2*pi back to ~0.
-std::vector<int> ringsFromOrder(const std::vector<Eigen::Vector3f>& points, int* count) {
-  std::vector<int> rings(points.size(), 0);
-  if (points.empty()) {
+std::vector<int> ringsFromOrder(const std::vector<float>& azimuth, int* count) {
+  std::vector<int> rings(azimuth.size(), 0);
+  if (azimuth.empty()) {
     *count = 0;
     return rings;
   }
-  std::vector<double> azimuth(points.size());
-  for (size_t i = 0; i < points.size(); ++i) azimuth[i] = std::atan2(points[i].y(), points[i].x());
   long increasing = 0;
-  for (size_t i = 1; i < points.size(); ++i) {
-    const double step = std::remainder(azimuth[i] - azimuth[i - 1], kTwoPi);
-    if (std::abs(step) < 0.1) increasing += step > 0 ? 1 : -1;
+  for (size_t i = 1; i < azimuth.size(); ++i) {
+    const float step = azimuth[i] - azimuth[i - 1];
+    if (std::abs(step) < 0.1f) increasing += step > 0 ? 1 : -1;
   }
   const double direction = increasing >= 0 ? 1.0 : -1.0;
   int ring = 0;
   double previous = 0.0;
-  for (size_t i = 0; i < points.size(); ++i) {
+  for (size_t i = 0; i < azimuth.size(); ++i) {
     const double a = wrapTwoPi(direction * (azimuth[i] - azimuth[0]));
     if (i > 0 && previous - a > M_PI) ++ring;
     rings[i] = ring;
@@ -54,6 +52,40 @@ std::vector<int> ringsFromOrder(const std::vector<Eigen::Vector3f>& points, int*
   }
   *count = ring + 1;
   return rings;
+}
+
+std::vector<float> azimuths(const std::vector<Eigen::Vector3f>& points) {
+  std::vector<float> azimuth(points.size());
+  for (size_t i = 0; i < points.size(); ++i) azimuth[i] = std::atan2(points[i].y(), points[i].x());
+  return azimuth;
+}
+
+std::vector<int> computeRingsFrom(const std::vector<Eigen::Vector3f>& points, const std::vector<float>& azimuth,
+                                  const RingConfig& config, int* num_rings, bool* from_order) {
+  int count = config.num_rings;
+  bool ordered = false;
+  std::vector<int> rings;
+  if (config.mode == "order" || config.mode == "auto") {
+    rings = ringsFromOrder(azimuth, &count);
+    ordered = true;
+    const bool plausible = count >= config.num_rings / 2 && count <= config.num_rings * 3 / 2;
+    if (config.mode == "auto" && !plausible) {
+      count = config.num_rings;
+      ordered = false;
+      rings = ringsFromElevation(points, config);
+    }
+  } else {
+    rings = ringsFromElevation(points, config);
+  }
+  if (num_rings) *num_rings = count;
+  if (from_order) *from_order = ordered;
+  return rings;
+}
+
+float sweepTimeFromAzimuth(double azimuth, const SweepTimeConfig& config) {
+  const double start = config.start_azimuth_deg * M_PI / 180.0;
+  const double s = wrapTwoPi(config.direction * (azimuth - start)) / kTwoPi;
+  return static_cast<float>(std::min(s, 1.0 - 1e-7));
 }
 
 }  // namespace
@@ -89,52 +121,43 @@ std::vector<Eigen::Vector3f> filterPoints(const PointCloud& cloud, const Preproc
 
 std::vector<int> computeRings(const std::vector<Eigen::Vector3f>& points, const RingConfig& config, int* num_rings,
                               bool* from_order) {
-  int count = config.num_rings;
-  bool ordered = false;
-  std::vector<int> rings;
-  if (config.mode == "order" || config.mode == "auto") {
-    rings = ringsFromOrder(points, &count);
-    ordered = true;
-    const bool plausible = count >= config.num_rings / 2 && count <= config.num_rings * 3 / 2;
-    if (config.mode == "auto" && !plausible) {
-      count = config.num_rings;
-      ordered = false;
-      rings = ringsFromElevation(points, config);
-    }
-  } else {
-    rings = ringsFromElevation(points, config);
-  }
-  if (num_rings) *num_rings = count;
-  if (from_order) *from_order = ordered;
-  return rings;
+  return computeRingsFrom(points, azimuths(points), config, num_rings, from_order);
 }
 
 float sweepTime(const Eigen::Vector3f& p, const SweepTimeConfig& config) {
-  const double azimuth = std::atan2(p.y(), p.x());
-  const double start = config.start_azimuth_deg * M_PI / 180.0;
-  const double s = wrapTwoPi(config.direction * (azimuth - start)) / kTwoPi;
-  return static_cast<float>(std::min(s, 1.0 - 1e-9));
+  return sweepTimeFromAzimuth(std::atan2(p.y(), p.x()), config);
 }
 
 RingScan buildRingScan(const std::vector<Eigen::Vector3f>& points, const RingConfig& ring_config,
                        const SweepTimeConfig& time_config) {
+  const std::vector<float> azimuth = azimuths(points);
   int num_rings = 0;
-  bool keep_order = false;
-  const std::vector<int> rings = computeRings(points, ring_config, &num_rings, &keep_order);
+  bool in_order = false;
+  const std::vector<int> rings = computeRingsFrom(points, azimuth, ring_config, &num_rings, &in_order);
   RingScan scan;
   scan.points.reserve(points.size());
   scan.time.reserve(points.size());
+  scan.ring_begin.push_back(0);
+  if (in_order) {
+    // Rings are contiguous runs already: copy through.
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (i > 0 && rings[i] != rings[i - 1]) scan.ring_begin.push_back(static_cast<uint32_t>(i));
+      scan.points.push_back(points[i]);
+      scan.time.push_back(sweepTimeFromAzimuth(azimuth[i], time_config));
+    }
+    if (!points.empty()) scan.ring_begin.push_back(static_cast<uint32_t>(points.size()));
+    return scan;
+  }
   std::vector<std::vector<uint32_t>> members(std::max(num_rings, 0));
   for (size_t i = 0; i < points.size(); ++i)
     if (rings[i] >= 0 && rings[i] < num_rings) members[rings[i]].push_back(static_cast<uint32_t>(i));
-  scan.ring_begin.push_back(0);
   std::vector<float> times;
   for (auto& ring : members) {
     times.resize(ring.size());
-    for (size_t k = 0; k < ring.size(); ++k) times[k] = sweepTime(points[ring[k]], time_config);
+    for (size_t k = 0; k < ring.size(); ++k) times[k] = sweepTimeFromAzimuth(azimuth[ring[k]], time_config);
     std::vector<uint32_t> order(ring.size());
     std::iota(order.begin(), order.end(), 0u);
-    if (!keep_order) std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return times[a] < times[b]; });
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return times[a] < times[b]; });
     for (uint32_t k : order) {
       scan.points.push_back(points[ring[k]]);
       scan.time.push_back(times[k]);

@@ -4,6 +4,11 @@
 
 namespace riw::visual {
 
+void SparseDepthConfig::read(ConfigReader& section) {
+  section.get("min_depth", min_depth, 0.0, 1000.0).get("max_depth", max_depth, 0.0, 10000.0);
+  if (max_depth <= min_depth) throw Error("visual: depth.max_depth must exceed depth.min_depth");
+}
+
 cv::Mat projectScanToDepth(const PointCloud& scan, const SE3& T_cam_sensor, const PinholeCamera& camera,
                            const SparseDepthConfig& config) {
   if (camera.width <= 0 || camera.height <= 0) throw Error("visual: sparse depth needs the image size");

@@ -33,7 +33,10 @@ struct FrameContent {
 class KittiSequence {
  public:
   /// dir is ".../sequences/XX". Ground truth is looked up at dir/../../poses/XX.txt, or at
-  /// gt_path when given. Throws riw::Error when calib.txt or the frame list is unusable.
+  /// gt_path when given. The frame list is velodyne/NNNNNN.bin (image_2/NNNNNN.png for
+  /// camera-only sequences) and must be 0..N-1. Throws riw::Error naming the file when calib.txt
+  /// is unusable, a frame is missing from velodyne/, image_2/ or labels/, or times.txt / the
+  /// poses do not have N entries.
   static KittiSequence open(const std::string& dir, const std::string& gt_path = "");
 
   size_t size() const { return num_frames_; }

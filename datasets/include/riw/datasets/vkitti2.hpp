@@ -139,14 +139,14 @@ class Scene {
   std::string instancePath(size_t frame) const;
 
   /// Camera-to-world pose and intrinsics of the chosen camera at a frame.
-  SE3 T_world_cam(size_t frame) const { return extrinsics_[frame].inverse(); }
-  const SE3& T_cam_world(size_t frame) const { return extrinsics_[frame]; }
+  SE3 T_world_cam(size_t frame) const { return extrinsics_.at(frame).inverse(); }
+  const SE3& T_cam_world(size_t frame) const { return extrinsics_.at(frame); }
   PinholeCamera intrinsics(size_t frame) const;
 
   const std::map<int, ObjectInfo>& info() const { return info_; }
   /// Objects (pose.txt rows of the chosen camera) present in a frame, by trackID.
-  const std::map<int, ObjectPose>& objects(size_t frame) const { return poses_[frame]; }
-  const std::map<int, BBox>& boxes(size_t frame) const { return boxes_[frame]; }
+  const std::map<int, ObjectPose>& objects(size_t frame) const { return poses_.at(frame); }
+  const std::map<int, BBox>& boxes(size_t frame) const { return boxes_.at(frame); }
 
   /// The automatic decision: does track's world pose change at this frame?
   bool isMoving(size_t frame, int track) const;

@@ -20,7 +20,8 @@ struct WeatherHooks {
   std::function<cv::Mat(const std::string& weather, SceneRenderer& renderer, size_t frame, const CameraFrame& clear)>
       render_variant;
   /// Degrades the LiDAR scan in place for `weather` (fog/rain: attenuation, dropouts, spurious
-  /// near returns). Called only with --lidar-weather and a single non-clear weather.
+  /// near returns), keeping every per-point vector (cloud.label, ring, ...) in step; added
+  /// spurious points get label 0. Called only with --lidar-weather, with the first of fog/rain.
   std::function<void(const std::string& weather, LidarScan& scan, uint64_t seed)> degrade_lidar;
 };
 

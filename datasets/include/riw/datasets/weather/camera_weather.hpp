@@ -35,7 +35,7 @@ struct RainLayers {
 };
 
 /// Rain: the scene is darkened (config.darken) and blurred (blur_sigma); the road gets a
-/// wet appearance L' = L*lerp(1, wet_albedo, w) + w*wet_specular*F(cos)*reflected_sky with
+/// wet appearance L' = L*lerp(1, wet_albedo, w) + w^2*wet_specular*F(cos)*reflected_sky with
 /// Schlick's Fresnel F for water (F0 = 0.02), w the seeded puddle wetness; then slanted
 /// streaks at random depths (occluded by nearer surfaces), of seeded length and opacity, are
 /// composited, and optional lens drops. Geometry is untouched.

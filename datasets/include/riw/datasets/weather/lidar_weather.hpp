@@ -5,6 +5,7 @@
 #include <riw/datasets/weather/weather_config.hpp>
 
 #include <cstdint>
+#include <vector>
 
 namespace riw::weather {
 
@@ -29,8 +30,11 @@ struct LidarWeatherStats {
 /// spurious_range_max] along the same direction, reported instead of the hard target when it
 /// is stronger (or the target was lost). Spurious points get label 0 (unlabelled), dynamic 0
 /// and reflectance config.spurious_reflectance. Ring order is kept (echoes replace their beam's
-/// point in place). Clear/illumination variants return the scan unchanged.
+/// point in place). Clear/illumination variants return the scan unchanged. `source`, when
+/// given, receives for every output point the index of its input point (its beam), with
+/// kSpuriousBit set for spurious echoes.
+constexpr size_t kSpuriousBit = size_t{1} << (sizeof(size_t) * 8 - 1);
 PointCloud applyLidarWeather(const PointCloud& scan, Weather weather, const LidarWeatherConfig& config, uint64_t seed,
-                             LidarWeatherStats* stats = nullptr);
+                             LidarWeatherStats* stats = nullptr, std::vector<size_t>* source = nullptr);
 
 }  // namespace riw::weather

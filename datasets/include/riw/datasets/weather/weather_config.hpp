@@ -58,7 +58,7 @@ struct FogConfig {
 /// Rain: darker, slightly blurred image, slanted streaks, wet road, optional lens drops.
 struct RainConfig {
   LightingPreset light = lightDefaults();
-  double darken = 0.85;                // scale of the scene radiance (rainy light, wet air)
+  double darken = 0.75;                // scale of the scene radiance (rainy light, wet air)
   double blur_sigma = 0.8;             // px, Gaussian blur of the scene (wet air / optics)
   double streak_density = 1500.0;      // streaks per megapixel
   double streak_angle_deg = 12.0;      // mean slant from vertical (wind), towards +u
@@ -66,13 +66,13 @@ struct RainConfig {
   double streak_length_min = 10.0;     // px (far drops)
   double streak_length_max = 45.0;     // px (near drops)
   double streak_opacity_min = 0.10;    // streak opacity range (alpha towards streak radiance)
-  double streak_opacity_max = 0.45;
+  double streak_opacity_max = 0.35;
   Rgb streak_radiance{0.80, 0.82, 0.85};
   double wet_albedo = 0.6;             // wet / dry road albedo (water darkens asphalt)
   double wet_specular = 1.0;           // weight of the Fresnel sky reflection on the road
   double puddle_scale = 3.0;           // m, size of the puddle pattern on the road
   double puddle_fraction = 0.35;       // share of the road covered by puddles
-  Rgb reflected_sky{0.45, 0.47, 0.50}; // radiance the wet road mirrors (overcast sky)
+  Rgb reflected_sky{0.38, 0.40, 0.43}; // radiance the wet road mirrors (overcast sky)
   int drops = 0;                       // lens drops (0 = none)
   double drop_radius_min = 6.0;        // px
   double drop_radius_max = 18.0;       // px

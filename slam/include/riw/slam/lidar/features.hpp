@@ -14,7 +14,7 @@ struct FeatureConfig {
   int neighbours = 5;              // points on each side used for the smoothness
   int sectors = 6;                 // sectors per ring, each with its own caps
   int max_sharp = 2;               // per sector: the sharpest (odometry edges)
-  int max_less_sharp = 20;         // per sector: edges used for mapping
+  int max_less_sharp = 10;         // per sector: edges used for mapping (A-LOAM: 20)
   int max_flat = 4;                // per sector: the flattest (odometry planes)
   double edge_threshold = 0.1;     // c above this may be an edge (m^2, see smoothness())
   double plane_threshold = 0.1;    // c below this may be planar

@@ -2,6 +2,7 @@
 // Sparse depth from LiDAR: project the scan into the camera image and keep, per pixel, the
 // nearest depth (a z-buffer). Depth is along the optical axis, in metres; 0 = no point.
 #include <riw/core/camera.hpp>
+#include <riw/core/config.hpp>
 #include <riw/core/point_cloud.hpp>
 
 #include <opencv2/core.hpp>
@@ -11,6 +12,8 @@ namespace riw::visual {
 struct SparseDepthConfig {
   double min_depth = 1.0;   // m; closer points are the ego vehicle or noise
   double max_depth = 80.0;  // m; the HDL-64E's useful range
+
+  void read(ConfigReader& section);
 };
 
 /// Projects `scan` (sensor frame) with T_cam_sensor and the pinhole `camera` (its width and

@@ -1,0 +1,174 @@
+// riwslam map-eval: point-wise SA / DA / AA of a cleaned map against SemanticKITTI labels, with
+// the DynamicMap_Benchmark's definitions (see riw/slam/map/map_evaluation.hpp).
+//   riwslam map-eval --map MAP.pcd --sequence DIR/sequences/XX --poses POSES.txt
+//                    [--tolerance 0.05] [--voxel V] [--max-range 50] [--step N] [--frames N]
+//                    [--export-gt GT.pcd] [--json]
+#include <riw/core/error.hpp>
+#include <riw/core/log.hpp>
+#include <riw/core/progress.hpp>
+#include <riw/datasets/kitti_sequence.hpp>
+#include <riw/slam/map/map_evaluation.hpp>
+#include <riw/slam/map/point_file_io.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.hpp"
+
+namespace riw::app {
+
+namespace {
+
+struct MapEvalOptions {
+  std::string map, sequence, poses, export_gt;
+  double tolerance = 0.05;
+  double voxel = -1;  // < 0: from the map's "# riwslam voxel_size" comment, else 0
+  double max_range = 50.0;
+  size_t step = 1;
+  size_t frames = 0;  // 0 = all
+  bool json = false;
+};
+
+struct LoadedMap {
+  PointCloud cloud;
+  double voxel = 0;  // from the header comment, 0 when absent
+};
+
+LoadedMap loadMap(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throwFileError(path, 0, "map file not found");
+  LoadedMap m;
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".pcd") {
+    slam::PcdFile file = slam::readPcd(path);
+    if (file.non_finite_dropped > 0)
+      spdlog::warn("map-eval: {}: dropped {} points with non-finite coordinates", baseName(path), file.non_finite_dropped);
+    for (const std::string& c : file.comments) {
+      std::istringstream is(c);
+      std::string a, b;
+      double v = 0;
+      if (is >> a >> b >> v && a == "riwslam" && b == "voxel_size" && v > 0) m.voxel = v;
+    }
+    m.cloud = std::move(file.cloud);
+  } else {
+    m.cloud = slam::readPointFile(path);  // .ply, or an error naming the extension
+  }
+  if (m.cloud.empty()) throwFileError(path, 0, "map has no points");
+  return m;
+}
+
+std::string percent(double fraction) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%6.2f %%", 100.0 * fraction);
+  return buf;
+}
+
+int runMapEval(const MapEvalOptions& opt) {
+  const LoadedMap map = loadMap(opt.map);
+  const KittiSequence seq = KittiSequence::open(opt.sequence, opt.poses);
+  if (!seq.hasLabels())
+    throwFileError(seq.directory() + "/labels", 0, "no SemanticKITTI labels (map-eval needs labels/NNNNNN.label)");
+  if (seq.groundTruth().empty()) throwFileError(opt.poses, 0, "no poses");
+
+  slam::MapEvalConfig config;
+  config.tolerance = opt.tolerance;
+  config.voxel = opt.voxel >= 0 ? opt.voxel : map.voxel;
+  config.max_range = opt.max_range;
+  if (config.voxel > 0 && config.tolerance >= config.voxel / 2)
+    spdlog::warn("map-eval: tolerance {} m is not below half the voxel {} m; voxel mode compares voxels",
+                 config.tolerance, config.voxel);
+
+  const size_t last = opt.frames > 0 ? std::min(opt.frames, seq.size()) : seq.size();
+  slam::GroundTruthMap gt(config);
+  const SE3& Tr = seq.calibration().T_cam0_velo;
+  FrameContent what;
+  what.labels = true;
+  Progress progress("map-eval ground truth", (last + opt.step - 1) / opt.step);
+  for (size_t i = 0; i < last; i += opt.step) {
+    const Frame frame = seq.load(i, what);
+    gt.addScan(frame.scan, seq.groundTruth()[i] * Tr);  // T_world_velo = T_world_cam0 * Tr
+    progress.tick();
+  }
+  progress.done();
+  const PointCloud truth = gt.points();
+  if (!opt.export_gt.empty()) {
+    PointCloud labelled = truth;  // the benchmark's gt_cloud.pcd: intensity 1 = dynamic
+    for (size_t i = 0; i < labelled.size(); ++i) labelled.intensity[i] = labelled.dynamic[i] ? 1.f : 0.f;
+    slam::writePcd(opt.export_gt, labelled);
+  }
+  const slam::MapScores s = slam::scoreMap(map.cloud, truth, config);
+  if (s.gt_dynamic == 0) spdlog::warn("map-eval: the ground truth has no moving points; DA is undefined (reported 0)");
+
+  if (opt.json) {
+    nlohmann::json j = {{"map", opt.map},
+                        {"sequence", seq.directory()},
+                        {"poses", opt.poses},
+                        {"frames_used", gt.numScans()},
+                        {"step", opt.step},
+                        {"tolerance_m", config.tolerance},
+                        {"voxel_m", config.voxel},
+                        {"max_range_m", config.max_range},
+                        {"map_points", s.map_points},
+                        {"gt_static", s.gt_static},
+                        {"gt_dynamic", s.gt_dynamic},
+                        {"static_kept", s.static_kept},
+                        {"dynamic_removed", s.dynamic_removed},
+                        {"SA", 100.0 * s.sa},
+                        {"DA", 100.0 * s.da},
+                        {"AA", 100.0 * s.aa},
+                        {"HA", 100.0 * s.ha}};
+    std::cout << j.dump(2) << '\n';
+  } else {
+    std::printf("map-eval: %s (%zu points) vs %s, %zu scans (step %zu)\n", baseName(opt.map).c_str(), s.map_points,
+                seq.name().c_str(), gt.numScans(), opt.step);
+    std::printf("ground truth: %s, max range %.1f m; kept = map point within %.3f m\n",
+                config.voxel > 0 ? ("voxels of " + std::to_string(config.voxel).substr(0, 5) + " m").c_str() : "raw points",
+                config.max_range, config.tolerance);
+    std::printf("%-9s %12s %12s %12s\n", "", "gt points", "kept", "removed");
+    std::printf("%-9s %12zu %12zu %12zu   SA %s\n", "static", s.gt_static, s.static_kept, s.gt_static - s.static_kept,
+                percent(s.sa).c_str());
+    std::printf("%-9s %12zu %12zu %12zu   DA %s\n", "dynamic", s.gt_dynamic, s.gt_dynamic - s.dynamic_removed,
+                s.dynamic_removed, percent(s.da).c_str());
+    std::printf("%-9s %12s %12s %12s   AA %s\n", "", "", "", "", percent(s.aa).c_str());
+    std::printf("%-9s %12s %12s %12s   HA %s\n", "", "", "", "", percent(s.ha).c_str());
+  }
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace
+
+Command addMapEvalCommand(CLI::App& root) {
+  auto opt = std::make_shared<MapEvalOptions>();
+  Command c;
+  c.cli = root.add_subcommand("map-eval",
+                              "Score a cleaned map against SemanticKITTI labels: SA (static kept), DA (dynamic "
+                              "removed), AA = sqrt(SA*DA), as the DynamicMap_Benchmark");
+  c.cli->add_option("--map", opt->map, "Cleaned map (.pcd or .ply, world frame = camera 0 of frame 0)")->required();
+  c.cli->add_option("--sequence", opt->sequence, "KITTI sequence directory with velodyne/, labels/, calib.txt")
+      ->required();
+  c.cli->add_option("--poses", opt->poses, "Poses of the sequence's frames (KITTI format, T_world_cam0)")->required();
+  c.cli->add_option("--tolerance", opt->tolerance, "A ground-truth point is kept when a map point is this close (m)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  c.cli->add_option("--voxel", opt->voxel,
+                    "Compare on this voxel grid (m; 0 = raw points). Default: the map's '# riwslam voxel_size' "
+                    "header comment, else 0")
+      ->check(CLI::NonNegativeNumber);
+  c.cli->add_option("--max-range", opt->max_range, "Ground-truth points farther from the sensor are dropped (m)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  c.cli->add_option("--step", opt->step, "Use every N-th frame for the ground truth")->capture_default_str()->check(CLI::PositiveNumber);
+  c.cli->add_option("--frames", opt->frames, "Use only the first N frames (0 = all)")->capture_default_str();
+  c.cli->add_option("--export-gt", opt->export_gt,
+                    "Also write the ground-truth set as PCD (intensity 1 = dynamic, the benchmark's gt_cloud.pcd)");
+  c.cli->add_flag("--json", opt->json, "Print JSON instead of the table");
+  c.run = [opt] { return runMapEval(*opt); };
+  return c;
+}
+
+}  // namespace riw::app

@@ -1,0 +1,162 @@
+#include <riw/datasets/synth/sequence_writer.hpp>
+
+#include <riw/core/atomic_file.hpp>
+#include <riw/core/error.hpp>
+#include <riw/core/progress.hpp>
+#include <riw/datasets/kitti_io.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include "random.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace riw::synth {
+
+const std::vector<std::string>& knownWeathers() {
+  static const std::vector<std::string> names = {"fog", "rain", "sunset", "morning", "overcast"};
+  return names;
+}
+
+namespace {
+
+nlohmann::json poseJson(const SE3& p) {
+  const Eigen::Vector3d t = p.translation();
+  const Eigen::Vector3d x = p.rotation().col(0);
+  return {t.x(), t.y(), t.z(), std::atan2(x.y(), x.x())};
+}
+
+nlohmann::json trajectoryJson(const Scene& s, const Trajectory& tr) {
+  nlohmann::json a = nlohmann::json::array();
+  for (size_t i = 0; i < s.frames; ++i) {
+    const double t = s.frameTime(i);
+    nlohmann::json e = poseJson(tr.at(t));
+    e.insert(e.begin(), t);
+    if (!tr.speeds.empty()) {
+      const size_t k = static_cast<size_t>(std::upper_bound(tr.times.begin(), tr.times.end(), t + 1e-9) - tr.times.begin());
+      e.push_back(tr.speeds[k == 0 ? 0 : k - 1]);
+    }
+    a.push_back(e);
+  }
+  return a;
+}
+
+}  // namespace
+
+std::string sceneJson(const Scene& s) {
+  nlohmann::json j;
+  j["format"] = "riwslam-synth-scene-1";
+  j["scenario"] = s.scenario;
+  j["seed"] = s.seed;
+  j["frames"] = s.frames;
+  j["frame_rate"] = s.frame_rate;
+  j["image_size"] = {s.image_width, s.image_height};
+  j["sun"] = {{"elevation_deg", s.sun.elevation_deg}, {"azimuth_deg", s.sun.azimuth_deg}};
+  j["T_vehicle_velo"] = s.T_vehicle_velo.toKitti();
+  j["trajectory_columns"] = {"t", "x", "y", "z", "yaw", "speed"};
+  j["pose_columns"] = {"x", "y", "z", "yaw"};
+  j["ego"] = trajectoryJson(s, s.ego);
+  nlohmann::json mats = nlohmann::json::array();
+  for (const Material& m : s.materials)
+    mats.push_back({{"name", m.name}, {"albedo", {m.albedo.x(), m.albedo.y(), m.albedo.z()}},
+                    {"lidar_reflectivity", m.lidar_reflectivity}, {"is_road", m.is_road}});
+  j["materials"] = mats;
+  nlohmann::json objs = nlohmann::json::array();
+  for (const SceneObject& o : s.objects) {
+    const Mesh& mesh = s.meshes[o.mesh];
+    nlohmann::json e = {{"instance_id", o.instance_id},
+                        {"class", o.semantic_class},
+                        {"role", o.role},
+                        {"mesh", mesh.name},
+                        {"triangles", mesh.triangles.size()},
+                        {"half_extent", {mesh.half_extent.x(), mesh.half_extent.y(), mesh.half_extent.z()}},
+                        {"moving", o.moving}};
+    if (o.instance_id != 0) e["colour"] = {o.tint.x(), o.tint.y(), o.tint.z()};
+    if (o.moving)
+      e["trajectory"] = trajectoryJson(s, o.trajectory);
+    else
+      e["pose"] = poseJson(o.pose);
+    objs.push_back(e);
+  }
+  j["objects"] = objs;
+  return j.dump(1);
+}
+
+FrameOutputs renderFrame(SceneRenderer& renderer, size_t frame, const SequenceOptions& options) {
+  FrameOutputs out;
+  const Scene& s = renderer.scene();
+  if (options.write_lidar) out.scan = renderer.scanLidar(frame, options.lidar);
+  if (options.write_images) {
+    const Lighting light = options.lighting_from_scene ? Lighting::fromSun(s.sun.elevation_deg, s.sun.azimuth_deg) : options.lighting;
+    out.camera = renderer.renderCamera(frame, light, options.camera);
+  }
+  return out;
+}
+
+size_t writeSequence(const Scene& scene, const SequenceOptions& options, const WeatherHooks& hooks) {
+  std::vector<std::string> variants;
+  for (const std::string& w : options.weather) {
+    if (w == "clear") continue;
+    if (std::find(knownWeathers().begin(), knownWeathers().end(), w) == knownWeathers().end())
+      throw Error("unknown weather '" + w + "' (expected clear, fog, rain, sunset, morning, overcast)");
+    if (!hooks.render_variant) throw Error("weather '" + w + "' needs the weather renderer, which is not available");
+    if (std::find(variants.begin(), variants.end(), w) == variants.end()) variants.push_back(w);
+  }
+  std::string lidar_weather;
+  if (options.lidar_weather) {
+    for (const std::string& w : variants)
+      if (w == "fog" || w == "rain") {
+        lidar_weather = w;
+        break;
+      }
+    if (lidar_weather.empty()) throw Error("--lidar-weather needs fog or rain among the weathers");
+    if (!hooks.degrade_lidar) throw Error("--lidar-weather needs the weather module, which is not available");
+  }
+  if (options.out_dir.empty()) throw Error("synth: no output directory");
+  const std::string seq = options.out_dir + "/sequences/" + options.sequence;
+  ensureDirectory(options.out_dir);
+  ensureDirectory(seq);
+  ensureDirectory(options.out_dir + "/poses");
+  if (options.write_lidar) {
+    ensureDirectory(seq + "/velodyne");
+    ensureDirectory(seq + "/labels");
+  }
+  if (options.write_images) {
+    ensureDirectory(seq + "/image_2");
+    ensureDirectory(seq + "/moving_masks_2");
+    for (const std::string& w : variants) ensureDirectory(seq + "/image_2_" + w);
+  }
+  scene.calib.save(seq + "/calib.txt");
+  std::vector<double> times;
+  for (size_t i = 0; i < scene.frames; ++i) times.push_back(scene.frameTime(i));
+  kitti::writeTimes(seq + "/times.txt", times);
+  kitti::writePoses(options.out_dir + "/poses/" + options.sequence + ".txt", scene.kittiPoses());
+  const std::string json = sceneJson(scene);
+  writeBytesAtomic(seq + "/scene.json", json.data(), json.size());
+
+  SceneRenderer renderer(scene);
+  Progress progress("synth " + options.sequence, scene.frames, options.progress);
+  for (size_t i = 0; i < scene.frames; ++i) {
+    FrameOutputs f = renderFrame(renderer, i, options);
+    const std::string name = kitti::frameName(i);
+    if (options.write_lidar) {
+      if (!lidar_weather.empty()) hooks.degrade_lidar(lidar_weather, f.scan, hash3(scene.seed, 0xFA11ull, i));
+      kitti::writeVelodyne(seq + "/velodyne/" + name + ".bin", f.scan.cloud);
+      kitti::writeLabels(seq + "/labels/" + name + ".label", f.scan.cloud.label);
+    }
+    if (options.write_images) {
+      writeImageAtomic(seq + "/image_2/" + name + ".png", f.camera.bgr);
+      writeImageAtomic(seq + "/moving_masks_2/" + name + ".png", f.camera.moving_id);
+      for (const std::string& w : variants) {
+        const cv::Mat img = hooks.render_variant(w, renderer, i, f.camera);
+        writeImageAtomic(seq + "/image_2_" + w + "/" + name + ".png", img);
+      }
+    }
+    progress.tick();
+  }
+  progress.done();
+  return scene.frames;
+}
+
+}  // namespace riw::synth

@@ -1,0 +1,86 @@
+#pragma once
+// Fusion of cleaned keyframe scans into an OctoMap (Hornung et al., Autonomous Robots 2013):
+// every scan is reduced to one endpoint per octree leaf, rays from the sensor origin update the
+// leaves they cross as free and their endpoints as occupied (log-odds, Eq. 2 of the paper, with
+// clamping, Eq. 3), so space that a moving car occupied in one scan is carved free by later
+// scans that see through it. Alongside, an accumulated point map (centroids on a finer voxel
+// grid) is kept; the cleaned map is the part of it whose octree leaf is occupied at the end.
+#include <riw/core/point_cloud.hpp>
+#include <riw/core/se3.hpp>
+#include <riw/slam/dynamic/ground.hpp>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace octomap {
+class OcTree;
+}
+namespace riw {
+class ConfigReader;
+}
+
+namespace riw::slam {
+
+struct MapFusionConfig {
+  double resolution = 0.2;      // m, octree leaf size
+  double map_voxel = 0.1;       // m, accumulated point map voxel (should divide resolution)
+  double max_range = 50.0;      // m; farther points carve free space up to here, no endpoint
+  double min_range = 2.5;       // m; closer points (the ego vehicle) are ignored
+  double prob_hit = 0.7;        // OctoMap sensor model
+  double prob_miss = 0.4;
+  double clamp_min = 0.12;
+  double clamp_max = 0.97;
+  /// Ground points (classified in the sensor frame) are marked occupied without casting their
+  /// rays: rays that graze the road would otherwise erode it (the DynamicMap_Benchmark's
+  /// "OctoMap w/ ground" variant). Only insert() classifies; insertWorld() takes flags.
+  bool ground_without_rays = true;
+  GroundConfig ground;          // section "ground"
+
+  /// Keys as the fields above; "ground" is a sub-section.
+  void read(ConfigReader& section);
+};
+
+struct FusionInsertStats {
+  size_t input = 0;        // points given
+  size_t used = 0;         // finite points within [min_range, max_range]
+  size_t rays = 0;         // rays cast (one per occupied leaf of non-ground points)
+  size_t ground_leaves = 0;
+  double ms = 0;
+};
+
+class MapFusion {
+ public:
+  explicit MapFusion(const MapFusionConfig& config = {});
+  ~MapFusion();
+  MapFusion(MapFusion&&) noexcept;
+  MapFusion& operator=(MapFusion&&) noexcept;
+
+  /// Fuses one cleaned keyframe scan given in the sensor frame (z up) at pose T_world_sensor.
+  FusionInsertStats insert(const PointCloud& scan_sensor, const SE3& T_world_sensor);
+  /// Fuses points already in the world frame seen from `origin`; `ground` (empty, or one flag
+  /// per point) marks points updated as occupied without rays.
+  FusionInsertStats insertWorld(const PointCloud& scan_world, const Eigen::Vector3d& origin,
+                                const std::vector<uint8_t>& ground = {});
+
+  /// Everything inserted, one centroid per map voxel (intensity averaged).
+  PointCloud accumulatedMap() const;
+  /// The accumulated points whose octree leaf is occupied now.
+  PointCloud cleanedMap() const;
+  /// Occupancy probability of the leaf containing p (nullopt when never observed).
+  std::optional<double> occupancy(const Eigen::Vector3d& p) const;
+  bool isOccupied(const Eigen::Vector3d& p) const;
+
+  /// Writes the octree as an OctoMap binary (.bt) file, atomically.
+  void writeOctree(const std::string& path) const;
+  const octomap::OcTree& octree() const;
+  size_t numScans() const;
+  const MapFusionConfig& config() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+}  // namespace riw::slam

@@ -1,0 +1,127 @@
+#pragma once
+// The DV-LOAM-style pipeline (Wang et al., Remote Sensing 2021) with moving-object removal:
+//   every frame : direct visual tracking against the current keyframe (LiDAR depth)
+//   keyframes   : the segmenter runs on (image_k, image_k+1) in a worker thread; when its masks
+//                 arrive (tracking never waits unless max_segmentation_lag frames passed) the
+//                 dynamic filter strips masked LiDAR points and clusters, LiDAR scan-to-map
+//                 (Ceres) refines the visual pose, the keyframe is re-anchored in the tracker with
+//                 masked visual points, and the cleaned scan is fused into the OctoMap (worker).
+//   other frames: T_world_j = T_world_kf (refined) * T_kf_j (visual).
+// Mode `lidar` runs LiDAR odometry on every frame instead (segmenter `oracle` then flags
+// labelled moving points). World = velodyne frame of the first frame; posesCam0() converts to
+// KITTI's camera-0 convention.
+#include <riw/core/camera.hpp>
+#include <riw/core/config.hpp>
+#include <riw/core/point_cloud.hpp>
+#include <riw/core/timing.hpp>
+#include <riw/segmentation/motion_segmenter.hpp>
+#include <riw/slam/dynamic/dynamic_filter.hpp>
+#include <riw/slam/lidar/lidar_odometry.hpp>
+#include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/visual/direct_tracker.hpp>
+#include <riw/slam/visual/keyframe_selector.hpp>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace riw::slam {
+
+enum class PipelineMode { kVisualLidar, kLidar };
+/// "visual-lidar" | "lidar"; throws riw::Error otherwise.
+PipelineMode parsePipelineMode(const std::string& name);
+std::string pipelineModeName(PipelineMode mode);
+
+struct PipelineConfig {
+  PipelineMode mode = PipelineMode::kVisualLidar;
+  lidar::LidarOdometryConfig lidar;          // section "lidar"
+  visual::DirectTrackerConfig visual;        // section "visual"
+  visual::KeyframeSelectorConfig keyframes;  // section "keyframes"
+  DynamicFilterConfig dynamic;               // section "dynamic"
+  MapFusionConfig fusion;                    // section "fusion"
+  bool fuse_map = true;            // OctoMap fusion of keyframes
+  bool window_refinement = true;   // sliding-window photometric refinement of every frame
+  int max_segmentation_lag = 2;    // frames a keyframe may wait for its masks before tracking waits
+  /// Oracle only: also flag labelled moving points outside the camera's view (a 360-degree
+  /// oracle); off by default so the oracle measures what image masks can do.
+  bool oracle_full_scan = false;
+
+  /// Reads keys mode, fuse_map, window_refinement, max_segmentation_lag, oracle_full_scan and the
+  /// sections above. The caller calls finish() on the root reader.
+  static PipelineConfig fromConfig(ConfigReader& root);
+};
+
+/// One input frame. The image is needed in visual-lidar mode.
+struct PipelineFrame {
+  size_t index = 0;
+  PointCloud scan;         // velodyne frame; labels optional
+  cv::Mat image;           // image_2, BGR
+  cv::Mat gt_moving_mask;  // CV_16UC1, for the oracle (may be empty)
+};
+
+struct KeyframeReport {
+  size_t frame = 0;
+  size_t instances = 0;            // masked instances
+  double segmentation_ms = 0;      // in the worker
+  int frames_waited = 0;           // frames between the keyframe and its masks
+  DynamicFilterCounts dynamic;     // what the filter removed
+  size_t labelled_dynamic = 0;     // points flagged from labels (oracle_full_scan / lidar mode)
+  lidar::LidarFrameResult lidar;   // scan-to-map refinement
+  std::string warning;
+};
+
+struct FrameReport {
+  size_t frame = 0;
+  bool keyframe = false;
+  bool tracking_ok = true;
+  double visible_ratio = 0;
+  size_t inliers = 0;
+  std::string warning;
+};
+
+/// Called for every keyframe once its masks were applied (for mask overlays).
+using KeyframeObserver = std::function<void(size_t frame, const cv::Mat& image, const InstanceMasks& masks,
+                                            const DynamicFilterResult& filtered)>;
+
+class Pipeline {
+ public:
+  /// image_size: size of image_2 (ignored in lidar mode). segmenter may be null (= none).
+  Pipeline(const PipelineConfig& config, const KittiCalibration& calib, cv::Size image_size,
+           std::unique_ptr<MotionSegmenter> segmenter);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  void process(PipelineFrame frame);
+  /// A frame whose data could not be read: its pose is predicted with constant velocity.
+  void skipFrame(size_t index, const std::string& reason);
+  /// Flushes the last keyframe, waits for segmentation and fusion.
+  void finish();
+
+  size_t numFrames() const;
+  /// T_world_velo of every frame so far (non-keyframes follow their keyframe's refined pose).
+  std::vector<SE3> posesVelodyne() const;
+  /// KITTI convention: T_cam0(0)_cam0(i) = Tr * T_world_velo(i) * Tr^-1.
+  std::vector<SE3> posesCam0() const;
+
+  const StageTimings& timings() const;   // per-frame stages (main thread)
+  const StageTimings& backgroundTimings() const;  // segmentation + fusion (workers); valid after finish()
+  const std::vector<FrameReport>& frameReports() const;
+  const std::vector<KeyframeReport>& keyframeReports() const;
+  std::vector<std::string> warnings() const;
+
+  /// Valid after finish(); null when fuse_map is off.
+  const MapFusion* fusion() const;
+  /// Everything the dynamic filter removed, in the world frame.
+  const PointCloud& removedPointsWorld() const;
+  /// Raw keyframe scans and poses (sensor frame) for the DynamicMap_Benchmark export.
+  void setKeyframeScanSink(std::function<void(size_t frame, const PointCloud& raw_scan, const SE3& T_world_velo)> sink);
+  void setKeyframeObserver(KeyframeObserver observer);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace riw::slam

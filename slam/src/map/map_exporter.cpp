@@ -1,0 +1,70 @@
+#include <riw/core/atomic_file.hpp>
+#include <riw/core/config.hpp>
+#include <riw/slam/map/map_exporter.hpp>
+#include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/map/point_file_io.hpp>
+
+#include <cstdio>
+#include <sstream>
+
+namespace riw::slam {
+
+void MapExportConfig::read(ConfigReader& section) {
+  section.get("ply", ply).get("accumulated", accumulated).get("octomap", octomap);
+  ConfigReader v = section.section("top_view");
+  view.read(v);
+}
+
+std::string MapLayout::benchmarkScan(const std::string& dir, size_t frame) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06zu.pcd", frame);
+  return dir + "/pcd/" + name;
+}
+
+SE3 kittiVelodyneWorldPose(const SE3& T_world_cam0, const SE3& T_cam0_velo) {
+  return T_cam0_velo.inverse() * T_world_cam0 * T_cam0_velo;
+}
+
+MapExporter::MapExporter(std::string dir, const MapExportConfig& config) : dir_(std::move(dir)), config_(config) {
+  ensureDirectory(dir_);
+}
+
+std::string MapExporter::writeKeyframeScan(size_t frame, const PointCloud& scan_sensor, const SE3& T_world_sensor) const {
+  PointCloud world;
+  world.reserve(scan_sensor.size());
+  const Eigen::Matrix3f R = T_world_sensor.rotation().cast<float>();
+  const Eigen::Vector3f t = T_world_sensor.translation().cast<float>();
+  for (size_t i = 0; i < scan_sensor.size(); ++i) {
+    if (!scan_sensor.xyz[i].allFinite()) continue;
+    world.push(R * scan_sensor.xyz[i] + t, i < scan_sensor.intensity.size() ? scan_sensor.intensity[i] : 0.f);
+  }
+  PcdWriteOptions options;
+  options.viewpoint = T_world_sensor;
+  const std::string path = MapLayout::benchmarkScan(dir_, frame);
+  writePcd(path, world, options);
+  return path;
+}
+
+MapExportSummary MapExporter::writeMaps(const MapFusion& fusion, const PointCloud& removed_world) const {
+  MapExportSummary summary;
+  std::ostringstream voxel;
+  voxel << "riwslam voxel_size " << fusion.config().map_voxel;
+  PcdWriteOptions map_options;
+  map_options.comments = {voxel.str()};
+  const PointCloud cleaned = fusion.cleanedMap();
+  summary.cleaned_points = cleaned.size();
+  summary.removed_points = removed_world.size();
+  writePcd(MapLayout::cleanedPcd(dir_), cleaned, map_options);
+  if (config_.ply) writePly(MapLayout::cleanedPly(dir_), cleaned);
+  if (config_.accumulated) {
+    const PointCloud all = fusion.accumulatedMap();
+    summary.accumulated_points = all.size();
+    writePcd(MapLayout::accumulatedPcd(dir_), all, map_options);
+  }
+  writePcd(MapLayout::removedPcd(dir_), removed_world);
+  if (config_.octomap) fusion.writeOctree(MapLayout::octomap(dir_));
+  if (config_.top_view) writeImageAtomic(MapLayout::topView(dir_), renderTopView(cleaned, removed_world, config_.view));
+  return summary;
+}
+
+}  // namespace riw::slam

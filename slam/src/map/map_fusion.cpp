@@ -1,0 +1,172 @@
+#include <riw/core/atomic_file.hpp>
+#include <riw/core/config.hpp>
+#include <riw/core/error.hpp>
+#include <riw/core/timing.hpp>
+#include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/map/voxel_grid.hpp>
+
+#include <octomap/OcTree.h>
+
+#include <cmath>
+
+namespace riw::slam {
+
+void MapFusionConfig::read(ConfigReader& section) {
+  section.get("resolution", resolution, 0.01, 10.0)
+      .get("map_voxel", map_voxel, 0.01, 10.0)
+      .get("max_range", max_range, 1.0, 1000.0)
+      .get("min_range", min_range, 0.0, 100.0)
+      .get("prob_hit", prob_hit, 0.5, 1.0)
+      .get("prob_miss", prob_miss, 0.0, 0.5)
+      .get("clamp_min", clamp_min, 0.0, 0.5)
+      .get("clamp_max", clamp_max, 0.5, 1.0)
+      .get("ground_without_rays", ground_without_rays);
+  ConfigReader g = section.section("ground");
+  ground.read(g);
+}
+
+struct MapFusion::State {
+  explicit State(const MapFusionConfig& c)
+      : config(c), tree(c.resolution), accumulated_index(1 << 16), inv_map_voxel(static_cast<float>(1.0 / c.map_voxel)) {
+    tree.setProbHit(c.prob_hit);
+    tree.setProbMiss(c.prob_miss);
+    tree.setClampingThresMin(c.clamp_min);
+    tree.setClampingThresMax(c.clamp_max);
+  }
+  MapFusionConfig config;
+  octomap::OcTree tree;
+  VoxelHashMap accumulated_index;                 // map voxel -> slot
+  std::vector<Eigen::Vector3d> accumulated_sum;   // xyz sum per slot
+  std::vector<double> accumulated_intensity;
+  std::vector<uint32_t> accumulated_count;
+  float inv_map_voxel;
+  size_t scans = 0;
+
+  void accumulate(const Eigen::Vector3f& p, float intensity) {
+    const uint32_t slot =
+        accumulated_index.insert(packVoxelKey(voxelKeyOf(p, inv_map_voxel)), static_cast<uint32_t>(accumulated_sum.size()));
+    if (slot == accumulated_sum.size()) {
+      accumulated_sum.emplace_back(Eigen::Vector3d::Zero());
+      accumulated_intensity.push_back(0);
+      accumulated_count.push_back(0);
+    }
+    accumulated_sum[slot] += p.cast<double>();
+    accumulated_intensity[slot] += intensity;
+    ++accumulated_count[slot];
+  }
+};
+
+MapFusion::MapFusion(const MapFusionConfig& config) {
+  if (!(config.resolution > 0) || !(config.map_voxel > 0) || !(config.max_range > config.min_range))
+    throw Error("MapFusion: resolution and map_voxel must be positive and max_range > min_range");
+  s_ = std::make_unique<State>(config);
+}
+MapFusion::~MapFusion() = default;
+MapFusion::MapFusion(MapFusion&&) noexcept = default;
+MapFusion& MapFusion::operator=(MapFusion&&) noexcept = default;
+
+FusionInsertStats MapFusion::insert(const PointCloud& scan_sensor, const SE3& T_world_sensor) {
+  std::vector<uint8_t> ground;
+  if (s_->config.ground_without_rays) ground = classifyGround(scan_sensor, s_->config.ground);
+  PointCloud world;
+  world.xyz.resize(scan_sensor.size());
+  const Eigen::Matrix3f R = T_world_sensor.rotation().cast<float>();
+  const Eigen::Vector3f t = T_world_sensor.translation().cast<float>();
+  for (size_t i = 0; i < scan_sensor.size(); ++i) world.xyz[i] = R * scan_sensor.xyz[i] + t;
+  world.intensity = scan_sensor.intensity;
+  return insertWorld(world, T_world_sensor.translation(), ground);
+}
+
+FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Vector3d& origin,
+                                         const std::vector<uint8_t>& ground) {
+  if (!ground.empty() && ground.size() != scan.size())
+    throw Error("MapFusion::insertWorld: ground flags do not match the scan (" + std::to_string(ground.size()) + " vs " +
+                std::to_string(scan.size()) + " points)");
+  if (!origin.allFinite()) throw Error("MapFusion::insertWorld: sensor origin is not finite");
+  Stopwatch watch;
+  FusionInsertStats stats;
+  stats.input = scan.size();
+  octomap::OcTree& tree = s_->tree;
+  const Eigen::Vector3f o = origin.cast<float>();
+  const float min_r2 = static_cast<float>(s_->config.min_range * s_->config.min_range);
+  const float max_r2 = static_cast<float>(s_->config.max_range * s_->config.max_range);
+
+  // One endpoint per octree leaf (the leaf centre), split into ray endpoints and ground leaves.
+  octomap::KeySet ray_keys, ground_keys;
+  octomap::Pointcloud endpoints;
+  for (size_t i = 0; i < scan.size(); ++i) {
+    const Eigen::Vector3f& p = scan.xyz[i];
+    if (!p.allFinite()) continue;
+    const float r2 = (p - o).squaredNorm();
+    if (r2 < min_r2 || r2 > max_r2) continue;
+    octomap::OcTreeKey key;
+    if (!tree.coordToKeyChecked(p.x(), p.y(), p.z(), key)) continue;
+    ++stats.used;
+    s_->accumulate(p, i < scan.intensity.size() ? scan.intensity[i] : 0.f);
+    const bool is_ground = !ground.empty() && ground[i];
+    if (is_ground) {
+      ground_keys.insert(key);
+    } else if (ray_keys.insert(key).second) {
+      endpoints.push_back(tree.keyToCoord(key));
+    }
+  }
+  // Rays: free leaves along each ray, occupied at the endpoints (OcTree::computeUpdate); leaves
+  // that are endpoints or ground in this scan are never marked free by it.
+  octomap::KeySet free_cells, occupied_cells;
+  if (endpoints.size() > 0)
+    tree.computeUpdate(endpoints, octomap::point3d(o.x(), o.y(), o.z()), free_cells, occupied_cells, s_->config.max_range);
+  for (const octomap::OcTreeKey& k : free_cells)
+    if (!ground_keys.count(k) && !occupied_cells.count(k)) tree.updateNode(k, false);
+  for (const octomap::OcTreeKey& k : occupied_cells) tree.updateNode(k, true);
+  for (const octomap::OcTreeKey& k : ground_keys)
+    if (!occupied_cells.count(k)) tree.updateNode(k, true);
+  stats.rays = endpoints.size();
+  stats.ground_leaves = ground_keys.size();
+  ++s_->scans;
+  stats.ms = watch.elapsedMs();
+  return stats;
+}
+
+PointCloud MapFusion::accumulatedMap() const {
+  PointCloud out;
+  out.reserve(s_->accumulated_sum.size());
+  for (size_t v = 0; v < s_->accumulated_sum.size(); ++v)
+    out.push((s_->accumulated_sum[v] / s_->accumulated_count[v]).cast<float>(),
+             static_cast<float>(s_->accumulated_intensity[v] / s_->accumulated_count[v]));
+  return out;
+}
+
+PointCloud MapFusion::cleanedMap() const {
+  const PointCloud all = accumulatedMap();
+  PointCloud out;
+  out.reserve(all.size());
+  for (size_t i = 0; i < all.size(); ++i)
+    if (isOccupied(all.xyz[i].cast<double>())) out.push(all.xyz[i], all.intensity[i]);
+  return out;
+}
+
+std::optional<double> MapFusion::occupancy(const Eigen::Vector3d& p) const {
+  const octomap::OcTreeNode* node = s_->tree.search(p.x(), p.y(), p.z());
+  if (!node) return std::nullopt;
+  return node->getOccupancy();
+}
+
+bool MapFusion::isOccupied(const Eigen::Vector3d& p) const {
+  const octomap::OcTreeNode* node = s_->tree.search(p.x(), p.y(), p.z());
+  return node && s_->tree.isNodeOccupied(node);
+}
+
+void MapFusion::writeOctree(const std::string& path) const {
+  writeFileAtomic(
+      path,
+      [&](std::ostream& out) {
+        if (!s_->tree.writeBinaryConst(out)) throwFileError(path, 0, "OctoMap could not write the octree");
+      },
+      true);
+}
+
+const octomap::OcTree& MapFusion::octree() const { return s_->tree; }
+size_t MapFusion::numScans() const { return s_->scans; }
+const MapFusionConfig& MapFusion::config() const { return s_->config; }
+
+}  // namespace riw::slam

@@ -1,0 +1,134 @@
+#include <riw/core/error.hpp>
+#include <riw/core/timing.hpp>
+#include <riw/slam/visual/direct_tracker.hpp>
+
+#include <algorithm>
+
+namespace riw::visual {
+
+void DirectTrackerConfig::read(ConfigReader& section) {
+  section.get("pyramid_levels", pyramid_levels, 1, 8)
+      .get("window_size", window_size, 1, 32)
+      .get("window_coarsest_level", window_coarsest_level, 0, 8);
+  ConfigReader depth_section = section.section("depth");
+  depth.read(depth_section);
+  ConfigReader selection_section = section.section("selection");
+  selection.read(selection_section);
+  ConfigReader alignment_section = section.section("alignment");
+  alignment.read(alignment_section);
+}
+
+DirectTracker::DirectTracker(const PinholeCamera& camera, const SE3& T_cam_lidar, DirectTrackerConfig config)
+    : camera_(camera), T_cam_lidar_(T_cam_lidar), config_(std::move(config)) {
+  if (camera_.width <= 0 || camera_.height <= 0) throw Error("visual: the tracker's camera needs an image size");
+  if (config_.pyramid_levels < 1) throw Error("visual: pyramid_levels must be >= 1");
+  if (config_.window_size < 1) throw Error("visual: window_size must be >= 1");
+}
+
+DirectTracker DirectTracker::forKitti(const KittiCalibration& calib, cv::Size image_size, DirectTrackerConfig config) {
+  return DirectTracker(calib.camera(2, image_size.width, image_size.height), calib.T_cam_velo(2), std::move(config));
+}
+
+void DirectTracker::checkImage(const cv::Mat& image) const {
+  if (image.empty()) throw Error("visual: empty image");
+  if (image.cols != camera_.width || image.rows != camera_.height)
+    throw Error("visual: image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                ", the camera expects " + std::to_string(camera_.width) + "x" + std::to_string(camera_.height));
+}
+
+const Keyframe& DirectTracker::setKeyframe(const cv::Mat& image, const cv::Mat& depth, const cv::Mat& exclusion_mask,
+                                           const std::optional<SE3>& T_world_kf) {
+  checkImage(image);
+  const ImagePyramid pyramid(image, config_.pyramid_levels);
+  auto kf = std::make_shared<Keyframe>();
+  kf->id = next_id_++;
+  kf->T_world_kf = T_world_kf ? *T_world_kf : last_pose_.value_or(SE3());
+  kf->points = makeKeyframePoints(pyramid, camera_, selectPoints(pyramid, depth, exclusion_mask, config_.selection));
+  kf->image_size = image.size();
+  window_.push_back(kf);
+  while (window_.size() > static_cast<size_t>(config_.window_size)) window_.pop_front();
+  // The keyframe is the latest frame: its (possibly refined) pose is the motion model's newest.
+  if (motion_.empty()) motion_.update(kf->T_world_kf);
+  else motion_.correctLatest(kf->T_world_kf);
+  last_pose_ = kf->T_world_kf;
+  return *kf;
+}
+
+const Keyframe& DirectTracker::setKeyframe(const cv::Mat& image, const PointCloud& scan, const cv::Mat& exclusion_mask,
+                                           const std::optional<SE3>& T_world_kf) {
+  checkImage(image);
+  return setKeyframe(image, projectScanToDepth(scan, T_cam_lidar_, camera_, config_.depth), exclusion_mask, T_world_kf);
+}
+
+const Keyframe& DirectTracker::keyframe() const {
+  if (window_.empty()) throw Error("visual: no keyframe set");
+  return *window_.back();
+}
+
+TrackingResult DirectTracker::track(const cv::Mat& image, const SE3& T_cur_kf_guess) {
+  const Stopwatch watch;
+  const Keyframe& kf = keyframe();
+  checkImage(image);
+  last_frame_ = ImagePyramid(image, config_.pyramid_levels);
+  const AlignmentReference ref{&kf.points, SE3(), AffineBrightness{}};
+  const AlignmentResult a = alignDirect(last_frame_, camera_, {ref}, T_cur_kf_guess, config_.alignment);
+  TrackingResult r;
+  r.ok = a.ok;
+  r.T_cur_kf = a.T_cur_anchor;
+  r.T_world_cur = kf.T_world_kf * a.T_cur_anchor.inverse();
+  r.affine = a.affine.front();
+  r.stats = a.stats;
+  r.iterations = a.iterations;
+  r.keyframe_id = kf.id;
+  // A failed track keeps the motion model going with its own prediction.
+  const SE3 pose = r.ok ? r.T_world_cur : kf.T_world_kf * T_cur_kf_guess.inverse();
+  motion_.update(pose);
+  last_pose_ = pose;
+  r.time_ms = watch.elapsedMs();
+  return r;
+}
+
+TrackingResult DirectTracker::track(const cv::Mat& image) {
+  const Keyframe& kf = keyframe();
+  const SE3 T_world_guess = motion_.predict();
+  return track(image, T_world_guess.inverse() * kf.T_world_kf);
+}
+
+WindowRefinement DirectTracker::refineWithWindow(const SE3& T_world_cur_guess) {
+  const Stopwatch watch;
+  if (window_.empty()) throw Error("visual: no keyframe set");
+  if (last_frame_.empty()) throw Error("visual: window refinement needs a tracked frame");
+  std::vector<AlignmentReference> refs;
+  WindowRefinement w;
+  for (const auto& kf : window_) {
+    refs.push_back({&kf->points, kf->T_world_kf, AffineBrightness{}});
+    w.keyframe_ids.push_back(kf->id);
+  }
+  DirectAlignmentConfig cfg = config_.alignment;
+  cfg.coarsest_level = std::min(config_.window_coarsest_level, last_frame_.levels() - 1);
+  // The optimised pose is T_cur_world; each keyframe enters through its fixed T_world_kf.
+  const AlignmentResult a = alignDirect(last_frame_, camera_, refs, T_world_cur_guess.inverse(), cfg);
+  w.ok = a.ok;
+  w.T_world_cur = a.T_cur_anchor.inverse();
+  w.affine = a.affine;
+  w.per_keyframe = a.per_reference;
+  w.stats = a.stats;
+  w.iterations = a.iterations;
+  if (w.ok) {
+    motion_.correctLatest(w.T_world_cur);
+    last_pose_ = w.T_world_cur;
+  }
+  w.time_ms = watch.elapsedMs();
+  return w;
+}
+
+bool DirectTracker::setKeyframePose(size_t keyframe_id, const SE3& T_world_kf) {
+  for (auto& kf : window_)
+    if (kf->id == keyframe_id) {
+      kf->T_world_kf = T_world_kf;
+      return true;
+    }
+  return false;
+}
+
+}  // namespace riw::visual

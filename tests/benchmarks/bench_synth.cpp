@@ -1,0 +1,98 @@
+// Synthetic world throughput: scene generation, LiDAR scan, camera render, and a full frame
+// (LiDAR + image_2 + labels + moving mask, encoded and written) of the default urban scene.
+// Goal: >= 5 frames/s on 2 cores and <= 2 GB peak memory (the max_rss_mb counter).
+//   ./build/tests/bench_synth --benchmark_min_time=3
+#include <benchmark/benchmark.h>
+#include <riw/core/atomic_file.hpp>
+#include <riw/datasets/kitti_io.hpp>
+#include <riw/datasets/synth/generator.hpp>
+#include <riw/datasets/synth/sequence_writer.hpp>
+#include <sys/resource.h>
+
+#include <memory>
+
+#include "test_support.hpp"
+
+namespace {
+
+using namespace riw::synth;
+
+double maxRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+ScenarioConfig urban() {
+  ScenarioConfig c;
+  c.frames = 200;
+  c.seed = 7;
+  return c;
+}
+
+struct World {
+  Scene scene = generateScene(urban());
+  std::unique_ptr<SceneRenderer> renderer = std::make_unique<SceneRenderer>(scene);
+};
+World& world() {
+  static World w;
+  return w;
+}
+
+void BM_GenerateScene(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(generateScene(urban()).objects.size());
+  state.counters["max_rss_mb"] = maxRssMb();
+}
+BENCHMARK(BM_GenerateScene)->Unit(benchmark::kMillisecond);
+
+void BM_BuildBvh(benchmark::State& state) {
+  const Scene& s = world().scene;
+  for (auto _ : state) SceneRenderer r(s);
+}
+BENCHMARK(BM_BuildBvh)->Unit(benchmark::kMillisecond);
+
+void BM_LidarScan(benchmark::State& state) {
+  World& w = world();
+  size_t i = 0, points = 0;
+  for (auto _ : state) points += w.renderer->scanLidar(i++ % w.scene.frames).cloud.size();
+  state.counters["points"] = static_cast<double>(points) / static_cast<double>(state.iterations());
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_LidarScan)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_CameraRender(benchmark::State& state) {
+  World& w = world();
+  const Lighting light = Lighting::fromSun(w.scene.sun.elevation_deg, w.scene.sun.azimuth_deg);
+  size_t i = 0;
+  CameraRenderOptions opt;
+  opt.noise_seed = 7;
+  for (auto _ : state) benchmark::DoNotOptimize(w.renderer->renderCamera(i++ % w.scene.frames, light, opt).bgr.data);
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_CameraRender)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// What `riwslam synth` does per frame: render both sensors, encode and write the velodyne
+/// scan, labels, image_2 and moving mask.
+void BM_FullFrame(benchmark::State& state) {
+  World& w = world();
+  riw::test::TempDir dir;
+  SequenceOptions opt;
+  opt.camera.noise_seed = 7;
+  size_t i = 0;
+  for (auto _ : state) {
+    const size_t f = i++ % w.scene.frames;
+    FrameOutputs out = renderFrame(*w.renderer, f, opt);
+    const std::string name = riw::kitti::frameName(f);
+    riw::kitti::writeVelodyne(dir.file(name + ".bin"), out.scan.cloud);
+    riw::kitti::writeLabels(dir.file(name + ".label"), out.scan.cloud.label);
+    riw::writeImageAtomic(dir.file(name + ".png"), out.camera.bgr);
+    riw::writeImageAtomic(dir.file(name + "_mask.png"), out.camera.moving_id);
+  }
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["max_rss_mb"] = maxRssMb();
+}
+BENCHMARK(BM_FullFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
