@@ -98,9 +98,10 @@ int runMapEval(const MapEvalOptions& opt) {
   if (!opt.export_gt.empty()) {
     PointCloud labelled = truth;  // the benchmark's gt_cloud.pcd: intensity 1 = dynamic
     for (size_t i = 0; i < labelled.size(); ++i) labelled.intensity[i] = labelled.dynamic[i] ? 1.f : 0.f;
+    // With --voxel: one point per voxel and class at the voxel centre.
     slam::writePcd(opt.export_gt, labelled);
   }
-  const slam::MapScores s = slam::scoreMap(map.cloud, truth, config);
+  const slam::MapScores s = slam::scoreMap(map.cloud, truth, config, gt.weights());
   if (s.gt_dynamic == 0) spdlog::warn("map-eval: the ground truth has no moving points; DA is undefined (reported 0)");
 
   if (opt.json) {
@@ -125,9 +126,12 @@ int runMapEval(const MapEvalOptions& opt) {
   } else {
     std::printf("map-eval: %s (%zu points) vs %s, %zu scans (step %zu)\n", baseName(opt.map).c_str(), s.map_points,
                 seq.name().c_str(), gt.numScans(), opt.step);
-    std::printf("ground truth: %s, max range %.1f m; kept = map point within %.3f m\n",
-                config.voxel > 0 ? ("voxels of " + std::to_string(config.voxel).substr(0, 5) + " m").c_str() : "raw points",
-                config.max_range, config.tolerance);
+    if (config.voxel > 0)
+      std::printf("ground truth: labelled points within %.1f m; kept = the map has a point in its %.3f m voxel\n",
+                  config.max_range, config.voxel);
+    else
+      std::printf("ground truth: labelled points within %.1f m; kept = a map point within %.3f m\n", config.max_range,
+                  config.tolerance);
     std::printf("%-9s %12s %12s %12s\n", "", "gt points", "kept", "removed");
     std::printf("%-9s %12zu %12zu %12zu   SA %s\n", "static", s.gt_static, s.static_kept, s.gt_static - s.static_kept,
                 percent(s.sa).c_str());

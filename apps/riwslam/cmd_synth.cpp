@@ -19,7 +19,7 @@ struct SynthArgs {
   std::string out, sequence = "00", scenario = "urban", weather, config;
   long long frames = 0;
   unsigned long long seed = 1;
-  int moving = -1, parked = -1;
+  int moving = -1, parked = -1, threads = 0;
   double speed = -1;
   bool lidar_weather = false, quiet = false;
 };
@@ -66,6 +66,7 @@ int runSynth(const SynthArgs& a, CLI::App* cli) {
   seq.sequence = a.sequence;
   seq.lidar_weather = a.lidar_weather;
   seq.progress = !a.quiet;
+  seq.threads = a.threads;
   seq.camera.noise_seed = scene.seed;
   seq.lidar.noise_seed = scene.seed ^ 0x5EEDull;
 
@@ -104,6 +105,7 @@ Command addSynthCommand(CLI::App& root) {
   s->add_option("--weather", args->weather, "Extra camera variants: comma list of clear,fog,rain,sunset,morning,overcast");
   s->add_flag("--lidar-weather", args->lidar_weather, "Degrade the LiDAR in fog/rain (the first of them in --weather)");
   s->add_option("--config", args->config, "YAML config (sections scene, lidar, camera, weather)");
+  s->add_option("--threads", args->threads, "Worker threads (0 = all cores; output is identical)")->check(CLI::Range(0, 256));
   s->add_flag("--quiet", args->quiet, "No progress line");
   c.run = [args, s] { return runSynth(*args, s); };
   return c;

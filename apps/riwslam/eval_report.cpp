@@ -163,6 +163,7 @@ std::vector<std::string> writeEvalPlots(const std::string& dir, const EvalReport
     opt.y_label = y_label;
     opt.width = 900;
     opt.height = 500;
+    opt.y_from_zero = true;
     written.push_back(dir + "/" + file);
     savePlot(written.back(), series, opt);
   };

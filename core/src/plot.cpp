@@ -45,8 +45,10 @@ cv::Mat renderPlot(const std::vector<PlotSeries>& series, const PlotOptions& opt
   if (!std::isfinite(xmin)) { xmin = 0; xmax = 1; ymin = 0; ymax = 1; }
   if (xmax - xmin < 1e-9) { xmin -= 0.5; xmax += 0.5; }
   if (ymax - ymin < 1e-9) { ymin -= 0.5; ymax += 0.5; }
+  if (opt.y_from_zero && ymin > 0) ymin = 0;
   const double padx = 0.04 * (xmax - xmin), pady = 0.06 * (ymax - ymin);
-  xmin -= padx; xmax += padx; ymin -= pady; ymax += pady;
+  xmin -= padx; xmax += padx; ymax += pady;
+  if (!(opt.y_from_zero && ymin == 0)) ymin -= pady;
   if (opt.equal_aspect) {
     const double sx = (xmax - xmin) / pw, sy = (ymax - ymin) / ph, s = std::max(sx, sy);
     const double cx = 0.5 * (xmin + xmax), cy = 0.5 * (ymin + ymax);

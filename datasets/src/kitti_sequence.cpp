@@ -157,8 +157,6 @@ Frame KittiSequence::load(size_t i, const FrameContent& what) const {
       if (f.scan.label.size() != f.scan.size())  // readLabels only checks counts > 0
         throwFileError(labelPath(i), 0, "has " + std::to_string(f.scan.label.size()) + " labels for " +
                                             std::to_string(f.scan.size()) + " points");
-      f.scan.dynamic.resize(f.scan.size());
-      for (size_t k = 0; k < f.scan.size(); ++k) f.scan.dynamic[k] = isMovingClass(labelClass(f.scan.label[k])) ? 1 : 0;
     }
   }
   if (what.image) f.image = readFrameImage(imagePath(i, what.image_variant), cv::IMREAD_COLOR);

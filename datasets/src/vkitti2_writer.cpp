@@ -74,14 +74,21 @@ void Writer::addFrame(const WriterFrame& f) {
     if (!tracks.insert(o.track).second) throwFileError(ids_path, 0, "track " + std::to_string(o.track) + " given twice");
   }
 
+  if (f.instance_ids.channels() != 1 || (f.instance_ids.depth() != CV_8U && f.instance_ids.depth() != CV_16U))
+    throwFileError(ids_path, 0, "instance ids must be CV_8UC1 or CV_16UC1");
+  cv::Mat ids16;
+  f.instance_ids.convertTo(ids16, CV_16U);
+  double max_id = 0;
+  cv::minMaxLoc(ids16, nullptr, &max_id);
+  if (max_id > 255) throwFileError(ids_path, 0, "instance id " + std::to_string(int(max_id)) + " does not fit an 8-bit indexed PNG");
+
+  // Validated: now write, so a rejected frame leaves no files behind.
   std::vector<uchar> jpg;
   if (!cv::imencode(".jpg", f.rgb, jpg, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality_}))
     throwFileError(rgb_path, 0, "cannot encode JPEG");
   writeBytesAtomic(rgb_path, jpg.data(), jpg.size());
   writeInstancePng(ids_path, f.instance_ids);
 
-  cv::Mat ids16;
-  f.instance_ids.convertTo(ids16, CV_16U);
   image_boxes_.push_back(boxesFromIds(ids16));
   Extrinsics e;
   e.frame = static_cast<int>(index);

@@ -2,8 +2,12 @@
 // LiDAR degradation on an HDL-64-sized scan. Run: ./build/tests/bench_weather
 #include <benchmark/benchmark.h>
 
+#include <riw/datasets/synth/generator.hpp>
 #include <riw/datasets/weather/camera_weather.hpp>
 #include <riw/datasets/weather/lidar_weather.hpp>
+#include <riw/datasets/weather/synth_weather.hpp>
+
+#include <memory>
 
 #include <cmath>
 #include <limits>
@@ -82,6 +86,48 @@ void BM_LidarFog(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(scan.size()));
 }
 BENCHMARK(BM_LidarFog)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// End to end on the synthetic world: what one extra variant of one frame costs in
+/// `riwslam synth` (re-render with the variant's light where needed + effect + tone/noise).
+struct SynthFrame {
+  riw::synth::Scene scene;
+  std::unique_ptr<riw::synth::SceneRenderer> renderer;
+  riw::synth::CameraFrame clear;
+  riw::synth::CameraRenderOptions options;
+};
+SynthFrame& synthFrame() {
+  static SynthFrame f = [] {
+    SynthFrame s;
+    riw::synth::ScenarioConfig c;
+    c.frames = 20;
+    s.scene = riw::synth::generateScene(c);
+    s.renderer = std::make_unique<riw::synth::SceneRenderer>(s.scene);
+    s.clear = s.renderer->renderCamera(10, riw::synth::Lighting::fromSun(s.scene.sun.elevation_deg, s.scene.sun.azimuth_deg),
+                                       s.options);
+    return s;
+  }();
+  return f;
+}
+
+void BM_SynthVariant(benchmark::State& state, Weather w) {
+  SynthFrame& f = synthFrame();
+  const WeatherConfig cfg;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(renderWeatherVariant(*f.renderer, 10, w, f.clear, cfg, f.options));
+  state.SetLabel("urban 1241x376, incl. re-render");
+}
+BENCHMARK_CAPTURE(BM_SynthVariant, fog, Weather::kFog)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SynthVariant, rain, Weather::kRain)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SynthVariant, sunset, Weather::kSunset)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SynthVariant, morning, Weather::kMorning)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SynthVariant, overcast, Weather::kOvercast)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SynthClearRender(benchmark::State& state) {  // reference: the clear image_2 render
+  SynthFrame& f = synthFrame();
+  const auto light = riw::synth::Lighting::fromSun(f.scene.sun.elevation_deg, f.scene.sun.azimuth_deg);
+  for (auto _ : state) benchmark::DoNotOptimize(f.renderer->renderCamera(10, light, f.options));
+}
+BENCHMARK(BM_SynthClearRender)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

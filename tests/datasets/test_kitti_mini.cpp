@@ -17,6 +17,7 @@ struct MiniSequence {
   cv::Size image_size;
   size_t moving_points;    // stated in ../shared/data/README.md
   size_t moving_instances;
+  uint16_t moving_class;   // the one moving class present (01: moving-car 252, 07: moving-person 254)
 };
 
 class KittiMini : public ::testing::TestWithParam<MiniSequence> {};
@@ -46,15 +47,15 @@ TEST_P(KittiMini, ScansLabelsImagesAndPosesLoad) {
     EXPECT_EQ(f.scan.size(), bytes / 16) << i;
     EXPECT_GT(f.scan.size(), 100000u);  // an HDL-64E turn
     ASSERT_EQ(f.scan.label.size(), f.scan.size()) << i;
-    ASSERT_EQ(f.scan.dynamic.size(), f.scan.size());
+    EXPECT_TRUE(f.scan.dynamic.empty());
     EXPECT_EQ(f.image.size(), m.image_size);
     EXPECT_EQ(f.image.type(), CV_8UC3);
     ASSERT_TRUE(f.gt_pose.has_value());
     EXPECT_DOUBLE_EQ(f.timestamp, seq.times()[i]);
     for (size_t k = 0; k < f.scan.size(); ++k) {
       const uint16_t cls = labelClass(f.scan.label[k]);
-      EXPECT_EQ(f.scan.dynamic[k] != 0, isMovingClass(cls));
       if (isMovingClass(cls)) {
+        EXPECT_EQ(cls, m.moving_class);
         ++moving;
         instances.insert(f.scan.label[k]);  // class + instance
       }
@@ -65,8 +66,8 @@ TEST_P(KittiMini, ScansLabelsImagesAndPosesLoad) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Real, KittiMini,
-                         ::testing::Values(MiniSequence{"01", {1241, 376}, 3152, 6},
-                                           MiniSequence{"07", {1226, 370}, 1792, 2}),
+                         ::testing::Values(MiniSequence{"01", {1241, 376}, 3152, 6, 252},
+                                           MiniSequence{"07", {1226, 370}, 1792, 2, 254}),
                          [](const auto& info) { return std::string("seq") + info.param.name; });
 
 TEST(KittiMiniProjection, ForwardPointsLandInImage2) {

@@ -96,7 +96,10 @@ TEST(KittiSequence, OpensAndLoadsEveryFolderLazily) {
   ASSERT_EQ(f.scan.size(), 12u);
   EXPECT_EQ(f.scan.xyz[5], Eigen::Vector3f(5, 2, 0));
   ASSERT_EQ(f.scan.label.size(), 12u);
-  EXPECT_EQ(f.scan.dynamic, (std::vector<uint8_t>{1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(labelClass(f.scan.label[0]), 252);
+  EXPECT_EQ(labelInstance(f.scan.label[0]), 3);
+  EXPECT_EQ(labelClass(f.scan.label[1]), 40);
+  EXPECT_TRUE(f.scan.dynamic.empty());  // labels are ground truth; flags are the pipeline's business
   EXPECT_EQ(f.image.at<cv::Vec3b>(0, 0), cv::Vec3b(200, 200, 200));
   ASSERT_EQ(f.moving_mask.type(), CV_16UC1);
   EXPECT_EQ(cv::countNonZero(f.moving_mask == 3), 20);

@@ -352,7 +352,11 @@ TEST(Vkitti2Errors, WriterRejectsBadFrames) {
   f.objects = {o};
   f.camera.fx = 0;
   EXPECT_THROW(w.addFrame(f), Error);
+  f.camera.fx = 10;
+  f.instance_ids.at<uint16_t>(0, 0) = 256;
+  EXPECT_THROW(w.addFrame(f), Error);
   EXPECT_EQ(w.size(), 0u);
+  EXPECT_FALSE(fs::exists(tmp.file("x/frames")));  // rejected frames write nothing
 }
 
 }  // namespace

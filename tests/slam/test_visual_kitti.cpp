@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 #include <ctime>
+#include <string>
 
 namespace riw::visual {
 namespace {
@@ -72,40 +73,71 @@ PairErrors trackPairs(const SequenceData& d, const DirectTrackerConfig& cfg) {
   return e;
 }
 
-TEST(VisualKitti, Experiments) {
-  RIW_REQUIRE_SHARED_DATA();
-  if (!getenv("RIW_EXPERIMENT")) GTEST_SKIP();
-  for (const char* seq : {"07", "01"}) {
-    const SequenceData d = load(seq);
-    auto run = [&](const char* name, DirectTrackerConfig cfg) {
-      std::printf("%s %s\n", seq, name);
-      trackPairs(d, cfg);
-    };
-    DirectTrackerConfig base;
-    run("base", base);
-    { auto c = base; c.pyramid_levels = 3; run("levels3", c); }
-    { auto c = base; c.pyramid_levels = 4; run("levels4", c); }
-    { auto c = base; c.alignment.max_point_stride = 1; run("stride1", c); }
-    { auto c = base; c.alignment.max_point_stride = 16; run("stride16", c); }
-    { auto c = base; c.alignment.convergence_eps = 2e-4; run("eps2e-4", c); }
-    { auto c = base; c.selection.max_points = 1500; run("max1500", c); }
-    { auto c = base; c.selection.cell_size = 32; run("cell32", c); }
-    { auto c = base; c.alignment.loss = visual::RobustLoss::kTDistribution; run("tdist", c); }
-  }
-}
-
 TEST(VisualKitti, TracksSequence07AgainstGroundTruth) {
+  // Urban, 9-16 cm per frame. Measured: mean 4.3 mm, max 5.0 mm; mean 0.008 deg, max 0.017 deg.
   RIW_REQUIRE_SHARED_DATA();
-  const SequenceData d = load("07");
-  const PairErrors e = trackPairs(d, {});
-  EXPECT_LT(e.mean_t, 0.03);
+  const PairErrors e = trackPairs(load("07"), {});
+  EXPECT_LT(e.mean_t, 0.007);
+  EXPECT_LT(e.max_t, 0.01);
+  EXPECT_LT(e.max_r, 0.05);
 }
 
 TEST(VisualKitti, TracksSequence01AgainstGroundTruth) {
+  // Highway, 1 m per frame; the first pair starts from identity (no velocity yet), the 5-level
+  // pyramid still converges. Measured: mean 1.19 cm, max 1.42 cm; mean 0.047 deg, max 0.079.
   RIW_REQUIRE_SHARED_DATA();
-  const SequenceData d = load("01");
-  const PairErrors e = trackPairs(d, {});
-  EXPECT_LT(e.mean_t, 0.1);
+  const PairErrors e = trackPairs(load("01"), {});
+  EXPECT_LT(e.mean_t, 0.02);
+  EXPECT_LT(e.max_t, 0.025);
+  EXPECT_LT(e.max_r, 0.15);
+}
+
+TEST(VisualKitti, SlidingWindowOnRealKeyframes) {
+  // Keyframes 3, 5, 7 with ground-truth poses (as LiDAR mapping would refine them), frame 8
+  // tracked against keyframe 7, then refined against all three.
+  RIW_REQUIRE_SHARED_DATA();
+  for (const char* seq : {"07", "01"}) {
+    const SequenceData d = load(seq);
+    DirectTracker tracker = DirectTracker::forKitti(d.calib, d.frames[0].image.size());
+    for (size_t i : {3, 5, 7}) tracker.setKeyframe(d.frames[i].image, d.frames[i].scan, {}, d.T_world_cam2[i]);
+    const TrackingResult t = tracker.track(d.frames[8].image, d.T_world_cam2[7].inverse() * d.T_world_cam2[6]);
+    const WindowRefinement w = tracker.refineWithWindow(t.T_world_cur);
+    const auto e_t = poseError(t.T_world_cur, d.T_world_cam2[8]), e_w = poseError(w.T_world_cur, d.T_world_cam2[8]);
+    std::printf("%s frame 8: tracked t_err %.4f m r_err %.4f deg | window t_err %.4f m r_err %.4f deg (%.1f ms)\n", seq,
+                e_t.translation, e_t.rotation_deg, e_w.translation, e_w.rotation_deg, w.time_ms);
+    ASSERT_TRUE(w.ok);
+    ASSERT_EQ(w.per_keyframe.size(), 3u);
+    for (const auto& s : w.per_keyframe) EXPECT_GT(s.inliers, 200u);
+    EXPECT_LT(e_w.translation, std::string(seq) == "07" ? 0.01 : 0.03);
+  }
+}
+
+TEST(VisualKitti, OdometryWithKeyframeSelectionOn07) {
+  // The pipeline's use: only frame 0's pose is given; keyframes by the selector, each at its
+  // tracked pose; the drift after 9 frames (1.08 m travelled) is compared with the truth.
+  RIW_REQUIRE_SHARED_DATA();
+  const SequenceData d = load("07");
+  DirectTracker tracker = DirectTracker::forKitti(d.calib, d.frames[0].image.size());
+  KeyframeSelector selector;
+  tracker.setKeyframe(d.frames[0].image, d.frames[0].scan, {}, d.T_world_cam2[0]);
+  int keyframes = 1;
+  SE3 last;
+  for (size_t i = 1; i < d.frames.size(); ++i) {
+    const TrackingResult r = tracker.track(d.frames[i].image);
+    ASSERT_TRUE(r.ok) << "frame " << i;
+    last = r.T_world_cur;
+    const KeyframeDecision k = selector.decide(r);
+    if (k.insert) {
+      tracker.setKeyframe(d.frames[i].image, d.frames[i].scan);
+      ++keyframes;
+    }
+  }
+  const auto drift = poseError(last, d.T_world_cam2.back());
+  const double travelled = (d.T_world_cam2.back().translation() - d.T_world_cam2.front().translation()).norm();
+  std::printf("07: %d keyframes, drift after %.2f m: %.4f m (%.2f%%), %.4f deg\n", keyframes, travelled,
+              drift.translation, 100 * drift.translation / travelled, drift.rotation_deg);
+  EXPECT_GE(keyframes, 2);
+  EXPECT_LT(drift.translation, 0.03);
 }
 
 }  // namespace

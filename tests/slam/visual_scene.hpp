@@ -7,6 +7,7 @@
 #include <riw/core/se3.hpp>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -43,10 +44,10 @@ inline double valueNoise(double x, double y, int seed) {
   return (a * (1 - sx) + b * sx) * (1 - sy) + (c * (1 - sx) + d * sx) * sy;
 }
 
-/// Texture value (0..255) at surface coordinates (s, t) in metres.
-inline double texture(double s, double t, int seed) {
+/// Texture value (0..255) at surface coordinates (s, t) in metres; `octaves` sets how fine.
+inline double texture(double s, double t, int seed, int octaves = 4) {
   double v = 0, amp = 1, sum = 0, freq = 1.6;
-  for (int o = 0; o < 4; ++o) {
+  for (int o = 0; o < octaves; ++o) {
     v += amp * valueNoise(s * freq, t * freq, seed * 7 + o);
     sum += amp;
     amp *= 0.6;
@@ -58,10 +59,11 @@ inline double texture(double s, double t, int seed) {
 struct Hit {
   double t = std::numeric_limits<double>::infinity();
   double value = 0;
+  int surface = -1;  // which plane or box face
 };
 
 /// Ray (origin o, direction d) against the scene; t is the ray parameter.
-inline Hit castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+inline Hit castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d, int octaves = 4) {
   Hit best;
   auto plane = [&](int axis, double pos, int seed, int s_axis, int t_axis) {
     if (std::abs(d[axis]) < 1e-12) return;
@@ -69,7 +71,8 @@ inline Hit castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
     if (t <= 1e-6 || t >= best.t) return;
     const Eigen::Vector3d p = o + t * d;
     best.t = t;
-    best.value = texture(p[s_axis], p[t_axis], seed);
+    best.value = texture(p[s_axis], p[t_axis], seed, octaves);
+    best.surface = seed;
   };
   plane(1, 1.6, 1, 0, 2);    // ground, y down
   plane(1, -4.0, 2, 0, 2);   // ceiling
@@ -98,21 +101,39 @@ inline Hit castRay(const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
     const Eigen::Vector3d p = o + tmin * d;
     const int s_axis = face_axis == 0 ? 2 : 0, t_axis = face_axis == 1 ? 2 : 1;
     best.t = tmin;
-    best.value = texture(p[s_axis] * 1.3, p[t_axis] * 1.3, 10 + face_axis);
+    best.value = texture(p[s_axis] * 1.3, p[t_axis] * 1.3, 10 + face_axis, octaves);
+    best.surface = 10 + face_axis;
   }
   return best;
 }
 
 struct Rendered {
-  cv::Mat image;  // CV_32F, 0..255
-  cv::Mat depth;  // CV_32F, z-depth of the pixel centre's ray
+  cv::Mat image;    // CV_32F, 0..255
+  cv::Mat depth;    // CV_32F, z-depth of the pixel centre's ray
+  cv::Mat surface;  // CV_8U, id of the surface the pixel centre sees
 };
 
+/// CV_8U mask, 255 within `radius` px (Chebyshev) of a change of surface (silhouettes, seams).
+inline cv::Mat surfaceBoundaries(const cv::Mat& surface, int radius) {
+  cv::Mat edges(surface.size(), CV_8U, cv::Scalar(0));
+  for (int v = 0; v < surface.rows; ++v)
+    for (int u = 0; u < surface.cols; ++u) {
+      const uint8_t id = surface.at<uint8_t>(v, u);
+      if ((u + 1 < surface.cols && surface.at<uint8_t>(v, u + 1) != id) ||
+          (v + 1 < surface.rows && surface.at<uint8_t>(v + 1, u) != id))
+        edges.at<uint8_t>(v, u) = 255;
+    }
+  cv::Mat out;
+  cv::dilate(edges, out, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 2, 2 * radius + 2)));
+  return out;
+}
+
 /// Renders at camera pose T_world_cam with `ss` x `ss` supersampling (anti-aliasing).
-inline Rendered render(const SE3& T_world_cam, const PinholeCamera& cam = testCamera(), int ss = 2) {
+inline Rendered render(const SE3& T_world_cam, const PinholeCamera& cam = testCamera(), int ss = 2, int octaves = 4) {
   Rendered r;
   r.image.create(cam.height, cam.width, CV_32F);
   r.depth.create(cam.height, cam.width, CV_32F);
+  r.surface.create(cam.height, cam.width, CV_8U);
   const Eigen::Matrix3d R = T_world_cam.rotation();
   const Eigen::Vector3d o = T_world_cam.translation();
   for (int v = 0; v < cam.height; ++v)
@@ -122,11 +143,13 @@ inline Rendered render(const SE3& T_world_cam, const PinholeCamera& cam = testCa
         for (int b = 0; b < ss; ++b) {
           const double su = u + (a + 0.5) / ss - 0.5, sv = v + (b + 0.5) / ss - 0.5;
           const Eigen::Vector3d dc((su - cam.cx) / cam.fx, (sv - cam.cy) / cam.fy, 1.0);
-          acc += castRay(o, R * dc).value;
+          acc += castRay(o, R * dc, octaves).value;
         }
       r.image.at<float>(v, u) = static_cast<float>(acc / (ss * ss));
       const Eigen::Vector3d dc((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-      r.depth.at<float>(v, u) = static_cast<float>(castRay(o, R * dc).t);  // z-depth: dc.z = 1
+      const Hit centre = castRay(o, R * dc);
+      r.depth.at<float>(v, u) = static_cast<float>(centre.t);  // z-depth: dc.z = 1
+      r.surface.at<uint8_t>(v, u) = static_cast<uint8_t>(centre.surface + 1);
     }
   return r;
 }

@@ -9,8 +9,11 @@
 
 #include "random.hpp"
 
+#include <tbb/global_control.h>
+
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace riw::synth {
 
@@ -135,6 +138,8 @@ size_t writeSequence(const Scene& scene, const SequenceOptions& options, const W
   const std::string json = sceneJson(scene);
   writeBytesAtomic(seq + "/scene.json", json.data(), json.size());
 
+  std::optional<tbb::global_control> limit;
+  if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(options.threads));
   SceneRenderer renderer(scene);
   Progress progress("synth " + options.sequence, scene.frames, options.progress);
   for (size_t i = 0; i < scene.frames; ++i) {

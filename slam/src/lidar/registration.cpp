@@ -164,7 +164,7 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
       ceres::Problem::Options problem_options;
       problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
       problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-      problem_options.enable_fast_removal = false;
+      problem_options.disable_all_safety_checks = true;
       ceres::Problem problem(problem_options);
       problem.AddParameterBlock(block, kPoseBlockSize, &manifold);
       const auto loss = makeLoss(config.loss, config.loss_scale * gate / config.max_neighbour_dist);
@@ -191,7 +191,7 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
       }
       const double build_ms = round_watch.elapsedMs() - associate_ms;
       ceres::Solver::Options options;
-      options.linear_solver_type = ceres::DENSE_QR;
+      options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
       options.max_num_iterations = config.solver_iterations;
       options.num_threads = std::max(1, config.num_threads);
       options.logging_type = ceres::SILENT;

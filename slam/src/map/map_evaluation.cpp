@@ -46,14 +46,37 @@ PointCloud GroundTruthMap::points() const {
   out.reserve(keys_.size());
   const float voxel = static_cast<float>(config_.voxel);
   for (size_t s = 0; s < keys_.size(); ++s) {
-    out.push(voxelCenter(keys_[s], voxel), 0.f);
-    out.dynamic.push_back(moving_[s] > still_[s] ? 1 : 0);
+    if (still_[s]) {
+      out.push(voxelCenter(keys_[s], voxel), 0.f);
+      out.dynamic.push_back(0);
+    }
+    if (moving_[s]) {
+      out.push(voxelCenter(keys_[s], voxel), 1.f);
+      out.dynamic.push_back(1);
+    }
   }
   return out;
 }
 
-MapScores scoreMap(const PointCloud& map, const PointCloud& gt, const MapEvalConfig& config) {
+std::vector<uint32_t> GroundTruthMap::weights() const {
+  if (config_.voxel <= 0) return std::vector<uint32_t>(raw_.size(), 1);
+  std::vector<uint32_t> w;
+  w.reserve(keys_.size());
+  for (size_t s = 0; s < keys_.size(); ++s) {
+    if (still_[s]) w.push_back(still_[s]);
+    if (moving_[s]) w.push_back(moving_[s]);
+  }
+  return w;
+}
+
+MapScores scoreMap(const PointCloud& map, const GroundTruthMap& ground_truth, const MapEvalConfig& config) {
+  return scoreMap(map, ground_truth.points(), config, ground_truth.weights());
+}
+
+MapScores scoreMap(const PointCloud& map, const PointCloud& gt, const MapEvalConfig& config,
+                   const std::vector<uint32_t>& weights) {
   if (gt.dynamic.size() != gt.size()) throw Error("scoreMap: ground-truth points need dynamic flags");
+  if (!weights.empty() && weights.size() != gt.size()) throw Error("scoreMap: one weight per ground-truth point");
   if (!(config.tolerance > 0)) throw Error("scoreMap: tolerance must be positive");
   MapScores s;
   s.map_points = map.size();
@@ -88,12 +111,13 @@ MapScores scoreMap(const PointCloud& map, const PointCloud& gt, const MapEvalCon
   for (size_t i = 0; i < gt.size(); ++i) {
     if (!gt.xyz[i].allFinite()) continue;
     const bool k = kept(gt.xyz[i]);
+    const size_t w = weights.empty() ? 1 : weights[i];
     if (gt.dynamic[i]) {
-      ++s.gt_dynamic;
-      s.dynamic_removed += k ? 0 : 1;
+      s.gt_dynamic += w;
+      s.dynamic_removed += k ? 0 : w;
     } else {
-      ++s.gt_static;
-      s.static_kept += k ? 1 : 0;
+      s.gt_static += w;
+      s.static_kept += k ? w : 0;
     }
   }
   s.sa = s.gt_static ? static_cast<double>(s.static_kept) / static_cast<double>(s.gt_static) : 0.0;

@@ -20,6 +20,7 @@ void MapFusionConfig::read(ConfigReader& section) {
       .get("prob_miss", prob_miss, 0.0, 0.5)
       .get("clamp_min", clamp_min, 0.0, 0.5)
       .get("clamp_max", clamp_max, 0.5, 1.0)
+      .get("free_margin", free_margin, 0.0, 10.0)
       .get("ground_without_rays", ground_without_rays);
   ConfigReader g = section.section("ground");
   ground.read(g);
@@ -110,16 +111,25 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
       endpoints.push_back(tree.keyToCoord(key));
     }
   }
-  // Rays: free leaves along each ray, occupied at the endpoints (OcTree::computeUpdate); leaves
-  // that are endpoints or ground in this scan are never marked free by it.
-  octomap::KeySet free_cells, occupied_cells;
-  if (endpoints.size() > 0)
-    tree.computeUpdate(endpoints, octomap::point3d(o.x(), o.y(), o.z()), free_cells, occupied_cells, s_->config.max_range);
+  // Rays: leaves along each ray up to free_margin before its endpoint are observed free, the
+  // endpoint leaves occupied (as OcTree::computeUpdate, with the margin); leaves that are
+  // endpoints or ground in this scan are never marked free by it.
+  octomap::KeySet free_cells;
+  octomap::KeyRay ray;
+  const octomap::point3d origin_pt(o.x(), o.y(), o.z());
+  const double margin = s_->config.free_margin;
+  for (const octomap::point3d& end : endpoints) {
+    const octomap::point3d d = end - origin_pt;
+    const double length = d.norm();
+    if (length <= margin) continue;
+    const octomap::point3d stop = origin_pt + d * static_cast<float>((length - margin) / length);
+    if (tree.computeRayKeys(origin_pt, stop, ray)) free_cells.insert(ray.begin(), ray.end());
+  }
   for (const octomap::OcTreeKey& k : free_cells)
-    if (!ground_keys.count(k) && !occupied_cells.count(k)) tree.updateNode(k, false);
-  for (const octomap::OcTreeKey& k : occupied_cells) tree.updateNode(k, true);
+    if (!ground_keys.count(k) && !ray_keys.count(k)) tree.updateNode(k, false);
+  for (const octomap::OcTreeKey& k : ray_keys) tree.updateNode(k, true);
   for (const octomap::OcTreeKey& k : ground_keys)
-    if (!occupied_cells.count(k)) tree.updateNode(k, true);
+    if (!ray_keys.count(k)) tree.updateNode(k, true);
   stats.rays = endpoints.size();
   stats.ground_leaves = ground_keys.size();
   ++s_->scans;

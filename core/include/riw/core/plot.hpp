@@ -19,6 +19,7 @@ struct PlotOptions {
   std::string title, x_label, y_label;
   int width = 900, height = 700;
   bool equal_aspect = false;  // same metres per pixel on both axes (top views)
+  bool y_from_zero = false;   // y axis starts at 0 (error plots, as the KITTI devkit's)
 };
 
 /// Renders the series with axes, ticks, labels and a legend; returns a CV_8UC3 image.

@@ -62,7 +62,8 @@ class KittiSequence {
 
   /// Loads frame i (throws riw::Error naming the file on unreadable data). Frame.timestamp is
   /// times.txt's value, or i * 0.1 s (KITTI's nominal 10 Hz) when the sequence has no times.txt.
-  /// With labels, scan.dynamic marks the points whose class is moving (252..259).
+  /// scan.dynamic stays empty: ground-truth labels never leak into the pipeline's dynamic flags
+  /// unless a caller asks for it (e.g. an oracle run marking classes 252..259).
   Frame load(size_t i, const FrameContent& what = {}) const;
 
  private:

@@ -35,6 +35,8 @@ struct SequenceOptions {
   bool write_lidar = true;               // velodyne/ + labels/
   bool write_images = true;              // image_2/ + moving_masks_2/
   bool progress = true;                  // Progress line on stderr
+  int threads = 0;                       // worker threads (0 = all cores); the output bytes
+                                         // do not depend on it (tested)
   CameraRenderOptions camera;            // image_2 render options
   LidarConfig lidar;                     // LiDAR options
   Lighting lighting;                     // clear-weather light (sun from Scene::sun if unset)

@@ -4,10 +4,12 @@
 // the nearest map point lies within `tolerance` (0.05 m); SA = kept static / static,
 // DA = removed dynamic / dynamic, AA = sqrt(SA * DA), HA = 2 SA DA / (SA + DA).
 // The ground-truth set is the labelled scans transformed to the world frame, points beyond
-// max_range (50 m, as the benchmark's extraction) dropped. With voxel > 0 both sets are taken on
-// the voxel grid anchored at the origin: the ground truth becomes one point per voxel (dynamic
-// when most of its points are moving), map points are snapped to voxel centres, so "within the
-// tolerance" means "the map has a point in the same voxel" (for tolerance < voxel / 2).
+// max_range (50 m, as the benchmark's extraction) dropped. With voxel > 0 (for maps that are
+// voxel-downsampled) both sets are taken on the voxel grid anchored at the origin: a ground-truth
+// point counts as kept when the map has a point in the same voxel (for tolerance < voxel / 2 this
+// is the nearest-neighbour test on voxel centres). Scores stay point-wise: the ground truth is
+// stored per voxel as its number of static and of moving points, and each voxel's points count
+// as kept or removed together.
 #include <riw/core/point_cloud.hpp>
 #include <riw/core/se3.hpp>
 #include <riw/slam/map/voxel_grid.hpp>
@@ -36,8 +38,11 @@ class GroundTruthMap {
   explicit GroundTruthMap(const MapEvalConfig& config = {});
   /// Adds a labelled scan (velodyne frame, labels required) seen at T_world_velo.
   void addScan(const PointCloud& scan_velo, const SE3& T_world_velo);
-  /// The points (world frame) with dynamic = 1 for moving ones.
+  /// The points (world frame) with dynamic = 1 for moving ones; with voxel > 0, one static
+  /// and/or one moving point per voxel at its centre, standing for weights() points.
   PointCloud points() const;
+  /// How many ground-truth points each entry of points() stands for (all 1 for raw points).
+  std::vector<uint32_t> weights() const;
   size_t numScans() const { return scans_; }
 
  private:
@@ -56,7 +61,11 @@ struct MapScores {
   double sa = 0, da = 0, aa = 0, ha = 0;  // fractions in [0, 1]
 };
 
-/// Scores `map` against ground truth points whose `dynamic` flags mark moving points.
-MapScores scoreMap(const PointCloud& map, const PointCloud& ground_truth, const MapEvalConfig& config = {});
+/// Scores `map` against ground-truth points whose `dynamic` flags mark moving points; `weights`
+/// (empty = all 1) says how many points each ground-truth entry stands for.
+MapScores scoreMap(const PointCloud& map, const PointCloud& ground_truth, const MapEvalConfig& config = {},
+                   const std::vector<uint32_t>& weights = {});
+/// Scores a map against a GroundTruthMap built with the same config.
+MapScores scoreMap(const PointCloud& map, const GroundTruthMap& ground_truth, const MapEvalConfig& config);
 
 }  // namespace riw::slam

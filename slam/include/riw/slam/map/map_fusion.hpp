@@ -29,9 +29,12 @@ struct MapFusionConfig {
   double max_range = 50.0;      // m; farther points carve free space up to here, no endpoint
   double min_range = 2.5;       // m; closer points (the ego vehicle) are ignored
   double prob_hit = 0.7;        // OctoMap sensor model
-  double prob_miss = 0.4;
+  double prob_miss = 0.45;     // (OctoMap's default 0.4 erodes ~1 % of the static points of kitti-mini 07)
   double clamp_min = 0.12;
   double clamp_max = 0.97;
+  /// Rays mark space free only up to this distance before their endpoint, so rays that graze a
+  /// surface (terrain, walls seen at a shallow angle) do not erode it just before the hit.
+  double free_margin = 0.4;     // m
   /// Ground points (classified in the sensor frame) are marked occupied without casting their
   /// rays: rays that graze the road would otherwise erode it (the DynamicMap_Benchmark's
   /// "OctoMap w/ ground" variant). Only insert() classifies; insertWorld() takes flags.
