@@ -78,9 +78,6 @@ int runMapEval(const MapEvalOptions& opt) {
   config.tolerance = opt.tolerance;
   config.voxel = opt.voxel >= 0 ? opt.voxel : map.voxel;
   config.max_range = opt.max_range;
-  if (config.voxel > 0 && config.tolerance >= config.voxel / 2)
-    spdlog::warn("map-eval: tolerance {} m is not below half the voxel {} m; voxel mode compares voxels",
-                 config.tolerance, config.voxel);
 
   const size_t last = opt.frames > 0 ? std::min(opt.frames, seq.size()) : seq.size();
   slam::GroundTruthMap gt(config);

@@ -40,12 +40,20 @@ std::vector<std::vector<std::string>> readTable(const std::string& path) {
 
 class SynthDatasetCli : public ::testing::Test {
  protected:
+  // The relighting fast path keeps this test quick; the re-render path of each variant is
+  // tested in tests/datasets/test_weather_synth.cpp.
   static void SetUpTestSuite() {
     dir_ = std::make_unique<TempDir>();
-    result_ = runCli("synth-dataset --out " + dir_->path() + " --scenes 3 --frames 2 --seed 5 --quiet");
+    test::writeFile(config(), "weather:\n  rerender: false\n");
+    result_ = runCli(args(dir_->path() + "/data", 3, 5));
+  }
+  static std::string config() { return dir_->path() + "/fast.yaml"; }
+  static std::string args(const std::string& out, int scenes, int seed) {
+    return "synth-dataset --out " + out + " --scenes " + std::to_string(scenes) + " --frames 2 --seed " +
+           std::to_string(seed) + " --quiet --config " + config();
   }
   static void TearDownTestSuite() { dir_.reset(); }
-  static std::string root() { return dir_->path(); }
+  static std::string root() { return dir_->path() + "/data"; }
 
   static std::unique_ptr<TempDir> dir_;
   static test::CommandResult result_;
@@ -145,7 +153,7 @@ TEST_F(SynthDatasetCli, SameSeedSameBytes) {
   // Scene 00 depends only on the dataset seed and its own index, so a one-scene run with the
   // same seed must reproduce it byte for byte.
   TempDir again;
-  const auto r = runCli("synth-dataset --out " + again.path() + " --scenes 1 --frames 2 --seed 5 --quiet");
+  const auto r = runCli(args(again.path(), 1, 5));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   size_t compared = 0;
   for (const auto& entry : fs::recursive_directory_iterator(root() + "/sequences/00")) {
@@ -159,7 +167,7 @@ TEST_F(SynthDatasetCli, SameSeedSameBytes) {
   EXPECT_EQ(readFile(root() + "/poses/00.txt"), readFile(again.file("poses/00.txt")));
   // Another seed gives another world.
   TempDir other;
-  ASSERT_EQ(runCli("synth-dataset --out " + other.path() + " --scenes 1 --frames 2 --seed 6 --quiet").exit_code, 0);
+  ASSERT_EQ(runCli(args(other.path(), 1, 6)).exit_code, 0);
   EXPECT_NE(readFile(root() + "/sequences/00/image_2/000000.png"), readFile(other.file("sequences/00/image_2/000000.png")));
 }
 

@@ -88,6 +88,7 @@ void BM_GroundClassification(benchmark::State& state) {
 BENCHMARK(BM_GroundClassification)->Unit(benchmark::kMillisecond);
 
 // One keyframe insert into a map that already holds the previous keyframes (frames cycle 0..9).
+// Argument: ray_voxel in decimetres (0 = one ray per occupied 0.2 m leaf).
 void BM_MapFusion_InsertKeyframe(benchmark::State& state) {
   const Data* d = data();
   if (!d) {
@@ -96,6 +97,7 @@ void BM_MapFusion_InsertKeyframe(benchmark::State& state) {
   }
   slam::MapFusionConfig config;
   config.resolution = 0.2;
+  config.ray_voxel = 0.1 * static_cast<double>(state.range(0));
   slam::MapFusion fusion(config);
   const SE3& Tr = d->seq.calibration().T_cam0_velo;
   size_t k = 0, rays = 0;
@@ -108,7 +110,7 @@ void BM_MapFusion_InsertKeyframe(benchmark::State& state) {
   state.counters["rays_per_scan"] = static_cast<double>(rays) / static_cast<double>(state.iterations());
   state.counters["points_per_scan"] = static_cast<double>(d->frames[0].scan.size());
 }
-BENCHMARK(BM_MapFusion_InsertKeyframe)->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK(BM_MapFusion_InsertKeyframe)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 void BM_MapFusion_CleanedMap(benchmark::State& state) {
   const Data* d = data();

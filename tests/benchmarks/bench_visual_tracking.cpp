@@ -47,9 +47,13 @@ const char* seqName(int64_t arg) { return arg == 1 ? "01" : "07"; }
 
 void BM_ImagePyramid(benchmark::State& state) {
   const Sequence& s = sequence(seqName(state.range(0)));
-  for (auto _ : state) benchmark::DoNotOptimize(ImagePyramid(s.frames[1].image, 3));
+  ImagePyramid pyramid;  // rebuilt in place, as the tracker does per frame
+  for (auto _ : state) {
+    pyramid.assign(s.frames[1].image, static_cast<int>(state.range(1)));
+    benchmark::DoNotOptimize(pyramid.level(0).data);
+  }
 }
-BENCHMARK(BM_ImagePyramid)->Arg(1)->Arg(7)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ImagePyramid)->Args({1, 5})->Args({7, 5})->Unit(benchmark::kMillisecond);
 
 void BM_SetKeyframe(benchmark::State& state) {
   const Sequence& s = sequence(seqName(state.range(0)));
@@ -84,6 +88,26 @@ void BM_TrackFrame(benchmark::State& state) {
   state.counters["inliers"] = inliers / static_cast<double>(k);
 }
 BENCHMARK(BM_TrackFrame)->Arg(1)->Arg(7)->Unit(benchmark::kMillisecond);
+
+// One linearisation (residuals, weights, normal equations) of all keyframe points at level 0.
+void BM_LinearizeLevel0(benchmark::State& state) {
+  const Sequence& s = sequence(seqName(state.range(0)));
+  DirectTracker tracker = DirectTracker::forKitti(s.calib, s.size);
+  const Keyframe& kf = tracker.setKeyframe(s.frames[0].image, s.frames[0].scan);
+  const ImagePyramid cur(s.frames[1].image, 1);
+  const SE3 T = s.T_world_cam2[1].inverse() * s.T_world_cam2[0];
+  ResidualWeighting w;
+  w.cutoff = 30.0;
+  size_t residuals = 0;
+  for (auto _ : state) {
+    const NormalEquations ne = accumulateNormalEquations(cur, tracker.camera(), 0, kf.points, T, {}, w, 0.1, 6);
+    residuals = ne.stats.residuals + ne.outlier_residuals;
+    benchmark::DoNotOptimize(ne.H(0, 0));
+  }
+  state.counters["residuals"] = static_cast<double>(residuals);
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(residuals));
+}
+BENCHMARK(BM_LinearizeLevel0)->Arg(1)->Arg(7)->Unit(benchmark::kMicrosecond);
 
 // Window of 3 keyframes (frames 3, 5, 7 with true poses), current frame 8 already tracked.
 void BM_WindowRefinement(benchmark::State& state) {

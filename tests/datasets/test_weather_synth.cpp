@@ -5,7 +5,9 @@
 #include <riw/datasets/synth/generator.hpp>
 #include <riw/datasets/weather/synth_weather.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <limits>
 
 namespace riw::weather {
@@ -97,6 +99,76 @@ TEST(WeatherSynth, DegradedScanKeepsItsArraysConsistent) {
   degradeLidarScan(same, Weather::kClear, cfg, 7);
   EXPECT_EQ(same.cloud.size(), before.cloud.size());
   EXPECT_EQ(same.ring, before.ring);
+}
+
+TEST(WeatherSynth, RelightApproximationMatchesAnOvercastReRender) {
+  // The fast path inverts the renderer's shading model: for ambient-only light (no shadows to
+  // miss) it must agree with a real re-render up to the specular terms.
+  synth::ScenarioConfig sc;
+  sc.frames = 3;
+  sc.moving = 2;
+  sc.parked = 4;
+  const synth::Scene scene = synth::generateScene(sc);
+  synth::SceneRenderer renderer(scene);
+  synth::CameraRenderOptions options;
+  options.width = 310;
+  options.height = 94;
+  const synth::CameraFrame clear = renderer.renderCamera(1, toSynthLighting(clearPreset(scene)), options);
+  const LightingPreset overcast = OvercastConfig::lightDefaults();
+  const synth::CameraFrame truth = renderer.renderCamera(1, toSynthLighting(overcast), options);
+  const WeatherInput in = weatherInput(clear, scene, options.camera);
+  const cv::Mat approx = relightApproximate(in, clearPreset(scene), overcast);
+  std::vector<double> rel;
+  for (int y = 0; y < approx.rows; ++y)
+    for (int x = 0; x < approx.cols; ++x) {
+      const double a = luminance(approx.at<cv::Vec3f>(y, x)), t = luminance(truth.linear_rgb.at<cv::Vec3f>(y, x));
+      if (t > 0.02) rel.push_back(std::abs(a - t) / t);
+    }
+  ASSERT_GT(rel.size(), approx.total() / 2);
+  std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
+  EXPECT_LT(rel[rel.size() / 2], 0.03);  // median relative error
+}
+
+TEST(WeatherSynth, VariantsAreSeededAndChangeOnlyAppearance) {
+  synth::ScenarioConfig sc;
+  sc.frames = 3;
+  const synth::Scene scene = synth::generateScene(sc);
+  synth::SceneRenderer renderer(scene);
+  synth::CameraRenderOptions options;
+  options.width = 310;
+  options.height = 94;
+  const synth::CameraFrame clear = renderer.renderCamera(2, toSynthLighting(clearPreset(scene)), options);
+  const auto stats = [](const cv::Mat& bgr) {
+    cv::Mat grey;
+    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+    cv::Scalar mean, sd;
+    cv::meanStdDev(grey, mean, sd);
+    return std::pair<double, double>(mean[0], sd[0]);
+  };
+  const auto [clear_mean, clear_sd] = stats(clear.bgr);
+  WeatherConfig rerender, fast;
+  fast.rerender = false;
+  for (Weather w : {Weather::kFog, Weather::kRain, Weather::kOvercast, Weather::kSunset, Weather::kMorning}) {
+    // Sunset and morning re-render with cast shadows; the fast path is tested for them here.
+    const WeatherConfig& cfg = (w == Weather::kSunset || w == Weather::kMorning) ? fast : rerender;
+    const cv::Mat a = renderWeatherVariant(renderer, 2, w, clear, cfg, options);
+    const cv::Mat b = renderWeatherVariant(renderer, 2, w, clear, cfg, options);
+    ASSERT_EQ(a.type(), CV_8UC3) << weatherName(w);
+    ASSERT_EQ(a.size(), clear.bgr.size());
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << weatherName(w);
+    EXPECT_GT(cv::norm(a, clear.bgr, cv::NORM_L1) / a.total(), 10.0) << weatherName(w);
+    const auto [mean, sd] = stats(a);
+    if (w == Weather::kFog || w == Weather::kOvercast) {
+      EXPECT_LT(sd, 0.85 * clear_sd) << weatherName(w);
+    }
+    if (w == Weather::kRain) {
+      EXPECT_LT(mean, clear_mean) << "rain is darker";
+    }
+  }
+  // The fast path and the re-render agree for ambient-only light.
+  const cv::Mat slow = renderWeatherVariant(renderer, 2, Weather::kOvercast, clear, rerender, options);
+  const cv::Mat quick = renderWeatherVariant(renderer, 2, Weather::kOvercast, clear, fast, options);
+  EXPECT_LT(std::abs(stats(slow).first - stats(quick).first), 3.0);
 }
 
 }  // namespace

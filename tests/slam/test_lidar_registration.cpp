@@ -44,16 +44,19 @@ TEST(LidarRegistration, RealScanRegisteredToItselfUnderAKnownTransform) {
 }
 
 TEST(LidarRegistration, RayCastStreetScanFromAKnownPose) {
+  // Without a motion prior: an urban step and a highway step (2.5 m, 90 km/h at 10 Hz).
   const test_scene::Street street = test_scene::Street::standard();
-  const SE3 T = pose(0.9, 0.15, 0.03, 0.2, 0.3, 2.0);
-  LidarOdometry odometry;
-  const LidarFrameResult first = odometry.process(test_scene::scan(street, SE3()));
-  EXPECT_TRUE(first.keyframe);
-  EXPECT_EQ(first.pose.translation().norm(), 0.0);
-  const LidarFrameResult r = odometry.process(test_scene::scan(street, T));
-  EXPECT_TRUE(r.converged) << r.warning;
-  EXPECT_LT((r.pose.translation() - T.translation()).norm(), 0.02) << r.pose.translation().transpose();
-  EXPECT_LT(angleDeg(r.pose, T), 0.05);
+  const PointCloud first_scan = test_scene::scan(street, SE3());
+  for (const SE3& T : {pose(0.9, 0.15, 0.03, 0.2, 0.3, 2.0), pose(2.5, -0.1, 0.0, 0.0, 0.2, -1.0)}) {
+    LidarOdometry odometry;
+    const LidarFrameResult first = odometry.process(first_scan);
+    EXPECT_TRUE(first.keyframe);
+    EXPECT_EQ(first.pose.translation().norm(), 0.0);
+    const LidarFrameResult r = odometry.process(test_scene::scan(street, T));
+    EXPECT_TRUE(r.converged) << r.warning;
+    EXPECT_LT((r.pose.translation() - T.translation()).norm(), 0.02) << r.pose.translation().transpose();
+    EXPECT_LT(angleDeg(r.pose, T), 0.05);
+  }
 }
 
 TEST(LidarRegistration, ConstantVelocityDriveDownTheStreet) {

@@ -41,11 +41,21 @@ MapFusionConfig testConfig() {
   return c;
 }
 
-TEST(MapFusionCarving, ABoxThatMovedAwayEndsFreeAndLeavesTheCleanedMap) {
-  MapFusion fusion(testConfig());
+class MapFusionCarving : public ::testing::TestWithParam<double> {};
+
+TEST_P(MapFusionCarving, ABoxThatMovedAwayEndsFreeAndLeavesTheCleanedMap) {
+  MapFusionConfig config = testConfig();
+  config.ray_voxel = GetParam();
+  MapFusion fusion(config);
   const Eigen::Vector3f first(0.f, 0.f, 0.8f);
   FusionInsertStats s = fusion.insertWorld(wallScan(first, true), first.cast<double>());
   EXPECT_GT(s.rays, 0u);
+  // About 620 non-ground leaves are hit; 0.4 m ray cells hold about 4 of them on a plane.
+  if (config.ray_voxel > 0) {
+    EXPECT_LT(s.rays, 250u);
+  } else {
+    EXPECT_GT(s.rays, 550u);
+  }
   EXPECT_TRUE(fusion.isOccupied({10.0, 0.0, 0.8}));  // the box, seen once
   // The default sensor model (hit 0.7, miss 0.45) needs five misses to undo one hit.
   const Eigen::Vector3f later[] = {{1.f, 0.f, 0.8f}, {2.f, 0.3f, 0.8f}, {3.f, -0.3f, 0.9f},
@@ -75,7 +85,10 @@ TEST(MapFusionCarving, ABoxThatMovedAwayEndsFreeAndLeavesTheCleanedMap) {
   EXPECT_GE(wall_after, wall_before * 99 / 100);
 }
 
-TEST(MapFusionCarving, WithoutLaterObservationsTheBoxStays) {
+// One ray per occupied leaf, and one per 0.4 m cell (fewer rays, every leaf still a hit).
+INSTANTIATE_TEST_SUITE_P(RayVoxel, MapFusionCarving, ::testing::Values(0.0, 0.4));
+
+TEST(MapFusionCarvingOnce, WithoutLaterObservationsTheBoxStays) {
   MapFusion fusion(testConfig());
   const Eigen::Vector3f o(0.f, 0.f, 0.8f);
   fusion.insertWorld(wallScan(o, true), o.cast<double>());
@@ -106,8 +119,11 @@ size_t occupiedRoadPoints(const MapFusion& fusion) {
 }
 
 TEST(MapFusionGround, GroundInsertedWithoutRaysIsNotErodedByGrazingRays) {
+  // Plain OctoMap (every ray cast, no free margin, miss 0.4) against the defaults.
   MapFusionConfig with = testConfig(), without = testConfig();
   without.ground_without_rays = false;
+  without.free_margin = 0;
+  without.prob_miss = 0.4;
   MapFusion keep(with), erode(without);
   const PointCloud road = roadScan();
   for (int k = 0; k < 4; ++k) {
@@ -117,7 +133,7 @@ TEST(MapFusionGround, GroundInsertedWithoutRaysIsNotErodedByGrazingRays) {
   }
   const size_t total = keep.accumulatedMap().size();
   EXPECT_EQ(occupiedRoadPoints(keep), total);
-  EXPECT_LT(occupiedRoadPoints(erode), total * 98 / 100) << "grazing rays should erode a ray-cast road";
+  EXPECT_LT(occupiedRoadPoints(erode), total * 95 / 100) << "grazing rays should erode a ray-cast road";
 }
 
 TEST(MapFusionIo, OctreeRoundTripAndBadInput) {

@@ -206,7 +206,7 @@ void SceneRenderer::Impl::intersect16(const Eigen::Vector3f& org, const Eigen::V
     rh.ray.dir_y[k] = dirs[k].y();
     rh.ray.dir_z[k] = dirs[k].z();
     rh.ray.tnear[k] = tnear;
-    rh.ray.tfar[k] = tfar;
+    rh.ray.tfar[k] = valid[k] ? tfar : -1.0f;
     rh.ray.time[k] = 0.0f;
     rh.ray.mask[k] = 0xFFFFFFFFu;
     rh.ray.id[k] = static_cast<unsigned>(k);
@@ -233,16 +233,25 @@ void SceneRenderer::Impl::occluded16(const Eigen::Vector3f* orgs, const Eigen::V
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) RTCRay16 ray;
   alignas(64) int mask[16];
+  // Inactive lanes get a copy of an active lane's origin and an empty interval (their data is
+  // otherwise uninitialised, and NaNs in masked lanes can stall the packet traversal).
+  int first = 0;
+  while (first < 16 && !valid[first]) ++first;
+  if (first == 16) {
+    for (int k = 0; k < 16; ++k) blocked[k] = false;
+    return;
+  }
   for (int k = 0; k < 16; ++k) {
     mask[k] = valid[k] ? -1 : 0;
-    ray.org_x[k] = orgs[k].x();
-    ray.org_y[k] = orgs[k].y();
-    ray.org_z[k] = orgs[k].z();
+    const Eigen::Vector3f& o = valid[k] ? orgs[k] : orgs[first];
+    ray.org_x[k] = o.x();
+    ray.org_y[k] = o.y();
+    ray.org_z[k] = o.z();
     ray.dir_x[k] = dir.x();
     ray.dir_y[k] = dir.y();
     ray.dir_z[k] = dir.z();
     ray.tnear[k] = 0.0f;
-    ray.tfar[k] = tfar;
+    ray.tfar[k] = valid[k] ? tfar : -1.0f;
     ray.time[k] = 0.0f;
     ray.mask[k] = 0xFFFFFFFFu;
     ray.id[k] = static_cast<unsigned>(k);

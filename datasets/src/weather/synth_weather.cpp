@@ -28,11 +28,19 @@ synth::Lighting toSynthLighting(const LightingPreset& p) {
   return l;
 }
 
+LightingPreset clearPreset(const synth::Scene& scene) {
+  LightingPreset p;  // the renderer's default colours, the scene's sun
+  p.sun_elevation_deg = scene.sun.elevation_deg;
+  p.sun_azimuth_deg = scene.sun.azimuth_deg;
+  return p;
+}
+
 WeatherInput weatherInput(const synth::CameraFrame& frame, const synth::Scene& scene, int camera) {
   WeatherInput in;
   in.linear_rgb = frame.linear_rgb;
   in.range = frame.range;
   in.normal = frame.normal;
+  in.sun_visible = frame.sun_visible;
   in.T_world_cam = frame.T_world_cam;
   const int w = frame.linear_rgb.cols, h = frame.linear_rgb.rows;
   in.camera = scene.calib.camera(camera, w, h);
@@ -66,10 +74,13 @@ cv::Mat renderWeatherVariant(synth::SceneRenderer& renderer, size_t frame, Weath
   double exposure = 1.0;
   if (weather != Weather::kClear && weather != Weather::kFog) {
     const LightingPreset preset = lightingPreset(weather, config, LightingPreset{});
-    synth::CameraRenderOptions relit = options;
-    relit.compute_normals = false;  // geometry (range, normals, materials) comes from `clear`
-    const synth::CameraFrame lit = renderer.renderCamera(frame, toSynthLighting(preset), relit);
-    in.linear_rgb = lit.linear_rgb;
+    if (config.rerender) {
+      synth::CameraRenderOptions relit = options;
+      relit.compute_normals = false;  // geometry (range, normals, materials) comes from `clear`
+      in.linear_rgb = renderer.renderCamera(frame, toSynthLighting(preset), relit).linear_rgb;
+    } else {
+      in.linear_rgb = relightApproximate(in, clearPreset(scene), preset);
+    }
     exposure = preset.exposure;
   }
   cv::Mat out = applyWeather(weather, in, config, seed);

@@ -150,6 +150,7 @@ ColourGrade OvercastConfig::gradeDefaults() {
 
 WeatherConfig readWeatherConfig(ConfigReader reader) {
   WeatherConfig c;
+  reader.get("rerender", c.rerender);
   {
     ConfigReader r = reader.section("fog");
     r.get("beta", c.fog.beta, 0.0, 10.0);

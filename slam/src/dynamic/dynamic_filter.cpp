@@ -88,11 +88,25 @@ DynamicFilterResult DynamicFilter::filter(const PointCloud& scan, const Instance
   // (c) cluster step: grow clusters from masked non-ground points over all non-ground points.
   watch.reset();
   if (have_mask && config_.cluster_step && r.counts.mask_removed > 0) {
+    // Only clusters that contain a masked point matter, and those are rejected when wider than
+    // cluster_max_extent; so points farther than that from every seed (in xy) can be left out:
+    // a cluster cut there still spans at least cluster_max_extent and is rejected as before.
     const float max_r2 = static_cast<float>(config_.cluster_max_range * config_.cluster_max_range);
+    const float extent = static_cast<float>(config_.cluster_max_extent);
+    Eigen::Vector2f seed_lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::max()), seed_hi = -seed_lo;
+    for (size_t i = 0; i < n; ++i)
+      if (masked[i] && !ground[i] && scan.xyz[i].squaredNorm() <= max_r2) {
+        seed_lo = seed_lo.cwiseMin(scan.xyz[i].head<2>());
+        seed_hi = seed_hi.cwiseMax(scan.xyz[i].head<2>());
+      }
+    seed_lo.array() -= extent;
+    seed_hi.array() += extent;
     std::vector<uint32_t> candidates, seeds;
     candidates.reserve(n);
     for (size_t i = 0; i < n; ++i) {
-      if (ground[i] || !scan.xyz[i].allFinite() || scan.xyz[i].squaredNorm() > max_r2) continue;
+      const Eigen::Vector3f& p = scan.xyz[i];
+      if (ground[i] || !p.allFinite() || p.squaredNorm() > max_r2) continue;
+      if (p.x() < seed_lo.x() || p.y() < seed_lo.y() || p.x() > seed_hi.x() || p.y() > seed_hi.y()) continue;
       candidates.push_back(static_cast<uint32_t>(i));
       if (masked[i]) seeds.push_back(static_cast<uint32_t>(i));
     }
@@ -107,7 +121,7 @@ DynamicFilterResult DynamicFilter::filter(const PointCloud& scan, const Instance
         lo = lo.cwiseMin(scan.xyz[i]);
         hi = hi.cwiseMax(scan.xyz[i]);
       }
-      const bool small = (hi - lo).head<2>().maxCoeff() <= config_.cluster_max_extent;
+      const bool small = (hi - lo).head<2>().maxCoeff() < extent;
       if (!small || visible < static_cast<size_t>(config_.cluster_min_in_image) ||
           static_cast<double>(hit) < config_.cluster_mask_fraction * static_cast<double>(visible))
         continue;

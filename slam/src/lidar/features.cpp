@@ -48,6 +48,22 @@ void suppressNeighbours(const Eigen::Vector3f* p, int n, int i, const FeatureCon
   }
 }
 
+/// Calls visit(i) for the candidates in `before` order until it returns false. Only a few are
+/// usually needed, so the order is established on a growing prefix (nth_element + sort).
+template <typename Before, typename Visit>
+void visitInOrder(std::vector<int>& candidates, Before before, Visit visit) {
+  size_t sorted = 0;
+  for (size_t j = 0; j < candidates.size(); ++j) {
+    if (j == sorted) {
+      const size_t upto = std::min(candidates.size(), std::max<size_t>(4 * sorted, 32));
+      std::nth_element(candidates.begin() + sorted, candidates.begin() + (upto - 1), candidates.end(), before);
+      std::sort(candidates.begin() + sorted, candidates.begin() + upto, before);
+      sorted = upto;
+    }
+    if (!visit(candidates[j])) return;
+  }
+}
+
 /// Features of one ring; less_flat is filled before its voxel filter.
 void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureConfig& c, LoamFeatures& out) {
   const int k = c.neighbours;
@@ -68,38 +84,28 @@ void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureC
     candidates.clear();
     for (int i = begin; i < end; ++i)
       if (curvature[i] > c.edge_threshold) candidates.push_back(i);
-    std::sort(candidates.begin(), candidates.end(), [&](int a, int b) { return curvature[a] > curvature[b]; });
     int sharp = 0;
-    for (int i : candidates) {
-      if (picked[i]) continue;
-      if (++sharp > c.max_less_sharp) break;
+    visitInOrder(candidates, [&](int a, int b) { return curvature[a] > curvature[b]; }, [&](int i) {
+      if (picked[i]) return true;
+      if (++sharp > c.max_less_sharp) return false;
       label[i] = sharp <= c.max_sharp ? kSharp : kLessSharp;
       if (label[i] == kSharp) out.sharp.push(p[i], t[i]);
       out.less_sharp.push(p[i], t[i]);
       suppressNeighbours(p, n, i, c, picked);
-    }
-    // Planes: the flattest points below the threshold. Only the first few are needed, so
-    // sort a prefix and widen it when picks run out.
+      return true;
+    });
+    // Planes: the flattest points below the threshold.
     candidates.clear();
     for (int i = begin; i < end; ++i)
       if (curvature[i] < c.plane_threshold) candidates.push_back(i);
-    auto flatter = [&](int a, int b) { return curvature[a] < curvature[b]; };
     int flat = 0;
-    size_t sorted = 0;
-    for (size_t j = 0; j < candidates.size() && flat < c.max_flat; ++j) {
-      if (j == sorted) {
-        const size_t upto = std::min(candidates.size(), std::max<size_t>(4 * sorted, 32));
-        std::nth_element(candidates.begin() + sorted, candidates.begin() + (upto - 1), candidates.end(), flatter);
-        std::sort(candidates.begin() + sorted, candidates.begin() + upto, flatter);
-        sorted = upto;
-      }
-      const int i = candidates[j];
-      if (picked[i]) continue;
+    visitInOrder(candidates, [&](int a, int b) { return curvature[a] < curvature[b]; }, [&](int i) {
+      if (picked[i]) return true;
       label[i] = kFlat;
       out.flat.push(p[i], t[i]);
       suppressNeighbours(p, n, i, c, picked);
-      ++flat;
-    }
+      return ++flat < c.max_flat;
+    });
     // Everything in the sector that is not an edge is a candidate planar point for mapping.
     for (int i = begin; i < end; ++i)
       if (label[i] <= kUnlabelled && curvature[i] < c.plane_threshold) out.less_flat.push(p[i], t[i]);
@@ -109,10 +115,10 @@ void extractRing(const Eigen::Vector3f* p, const float* t, int n, const FeatureC
 }  // namespace
 
 double smoothness(const Eigen::Vector3f* ring, int i, int k) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  const Eigen::Vector3d pi = ring[i].cast<double>();
-  for (int j = 1; j <= k; ++j) sum += ring[i - j].cast<double>() + ring[i + j].cast<double>() - 2.0 * pi;
-  return sum.squaredNorm();
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  for (int j = 1; j <= k; ++j) sum += ring[i - j] + ring[i + j];
+  sum -= static_cast<float>(2 * k) * ring[i];
+  return static_cast<double>(sum.squaredNorm());
 }
 
 LoamFeatures extractFeatures(const RingScan& scan, const FeatureConfig& config) {

@@ -4,6 +4,8 @@
 
 #include <riw/core/timing.hpp>
 
+#include <spdlog/spdlog.h>
+
 #include <cmath>
 
 namespace riw::slam::lidar {
@@ -59,6 +61,29 @@ struct LidarOdometry::Impl {
            rotationAngle(moved.rotation()) * 180.0 / M_PI >= config.keyframe_angle_deg;
   }
 
+  /// Registration from several forward-motion hypotheses; the one with the most inliers wins.
+  RegistrationResult registerWithoutPrior(const FeatureSet& edges, const FeatureSet& planes, const SE3& from,
+                                          const DeskewModel& deskew) const {
+    RegistrationResult best;
+    bool have = false;
+    int rounds = 0;
+    std::vector<double> motions = config.initial_forward_motions;
+    if (motions.empty()) motions.push_back(0.0);
+    for (double forward : motions) {
+      const SE3 guess = from * SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(forward, 0, 0));
+      RegistrationResult reg = registerToMap(edges, planes, map, guess, false, deskew, config.registration);
+      rounds += reg.iterations;
+      spdlog::debug("start {:.1f} m forward: {} at ({:.3f}, {:.3f}, {:.3f}), {} inliers of {} matches", forward,
+                    reg.converged ? "converged" : "not converged", reg.pose.translation().x(), reg.pose.translation().y(),
+                    reg.pose.translation().z(), reg.inliers, reg.edge_matches + reg.plane_matches);
+      const bool better = !have || (reg.converged && !best.converged) ||
+                          (reg.converged == best.converged && reg.inliers > best.inliers);
+      if (better) best = reg, have = true;
+    }
+    best.iterations = rounds;
+    return best;
+  }
+
   LidarFrameResult process(const PointCloud& scan) {
     LidarFrameResult r;
     r.index = poses.size();
@@ -111,7 +136,8 @@ struct LidarOdometry::Impl {
     }
 
     const DeskewModel deskew{config.deskew, poses.back(), config.sweep.reference};
-    RegistrationResult reg = registerToMap(edges, planes, map, r.prediction, has_velocity, deskew, config.registration);
+    RegistrationResult reg = has_velocity ? registerToMap(edges, planes, map, r.prediction, true, deskew, config.registration)
+                                          : registerWithoutPrior(edges, planes, r.prediction, deskew);
     if (bootstrap_pending && reg.converged) {
       // The first motion is known now: deskew the first frame with it, re-seed the map, refine.
       const SE3 first_motion = poses.back().inverse() * reg.pose;
@@ -179,7 +205,8 @@ LidarOdometryConfig LidarOdometryConfig::fromConfig(ConfigReader reader) {
       .get("plane_voxel", c.plane_voxel, 0.0, 10.0)
       .get("keyframe_distance", c.keyframe_distance, 0.0, 100.0)
       .get("keyframe_angle_deg", c.keyframe_angle_deg, 0.0, 180.0)
-      .get("min_points", c.min_points, size_t{0}, size_t{10000000});
+      .get("min_points", c.min_points, size_t{0}, size_t{10000000})
+      .get("initial_forward_motions", c.initial_forward_motions);
   reader.section("preprocess")
       .get("min_range", c.preprocess.min_range, 0.0, 1000.0)
       .get("max_range", c.preprocess.max_range, 0.0, 10000.0)
@@ -222,7 +249,8 @@ LidarOdometryConfig LidarOdometryConfig::fromConfig(ConfigReader reader) {
       .get("min_correspondences", c.registration.min_correspondences, 0, 1000000)
       .get("num_threads", c.registration.num_threads, 1, 256)
       .get("coarse_gates", c.registration.coarse_gates)
-      .get("coarse_rounds_each", c.registration.coarse_rounds_each, 0, 100);
+      .get("coarse_rounds_each", c.registration.coarse_rounds_each, 0, 100)
+      .get("inlier_distance", c.registration.inlier_distance, 0.0, 10.0);
   if (c.registration.loss != "huber" && c.registration.loss != "cauchy" && c.registration.loss != "none")
     throw Error("registration.loss must be huber, cauchy or none, not '" + c.registration.loss + "'");
   ConfigReader map = reader.section("map");

@@ -123,24 +123,22 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
       Stopwatch round_watch;
 
       // Association (parallel): line / plane fits to the k nearest map points.
-      auto associate = [&](const KdTree& tree, const std::vector<Eigen::Vector3d>& pts, auto&& fit_and_store) {
+      auto associate = [&](MapLayer layer, const std::vector<Eigen::Vector3d>& pts, auto&& fit_and_store) {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, pts.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-          uint32_t idx[kMaxNeighbours];
-          float dist[kMaxNeighbours];
+          Eigen::Vector3f found[kMaxNeighbours];
           std::vector<Eigen::Vector3d> neighbours(k);
           for (size_t i = r.begin(); i != r.end(); ++i) {
             const Eigen::Vector3d q = pose * pts[i];
-            const int n = tree.knn(q.cast<float>(), k, idx, dist, gate_sq);
-            if (n < k) {
+            if (map.nearest(layer, q.cast<float>(), k, found, gate_sq) < k) {
               fit_and_store(i, nullptr);
               continue;
             }
-            for (int j = 0; j < k; ++j) neighbours[j] = tree.points()[idx[j]].cast<double>();
+            for (int j = 0; j < k; ++j) neighbours[j] = found[j].cast<double>();
             fit_and_store(i, &neighbours);
           }
         });
       };
-      associate(map.edges(), edge_points, [&](size_t i, const std::vector<Eigen::Vector3d>* nb) {
+      associate(MapLayer::Edges, edge_points, [&](size_t i, const std::vector<Eigen::Vector3d>* nb) {
         EdgeMatch m;
         if (nb) {
           const LineFit line = fitLine(*nb, config.line_eigen_ratio);
@@ -148,7 +146,7 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
         }
         edge_matches[i] = m;
       });
-      associate(map.planes(), plane_points, [&](size_t i, const std::vector<Eigen::Vector3d>* nb) {
+      associate(MapLayer::Planes, plane_points, [&](size_t i, const std::vector<Eigen::Vector3d>* nb) {
         PlaneMatch m;
         if (nb) {
           const PlaneFit plane = fitPlane(*nb, config.plane_max_deviation);
@@ -156,7 +154,6 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
         }
         plane_matches[i] = m;
       });
-
       const double associate_ms = round_watch.elapsedMs();
       // Solve: one robustified residual per correspondence (Eqs. 2-3), LM on the manifold.
       double block[kPoseBlockSize];
@@ -205,6 +202,21 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
         return result;
       }
       const SE3 updated = blockToPose(block);
+      // Inliers at the solution (used to compare registrations from different initial guesses).
+      result.inliers = 0;
+      const double inlier_sq = config.inlier_distance * config.inlier_distance;
+      for (size_t i = 0; i < edge_matches.size(); ++i) {
+        if (!edge_matches[i].ok) continue;
+        double r[3];
+        PointToLineResidual(edge_points[i], edge_matches[i].a, edge_matches[i].b)(block, r);
+        result.inliers += r[0] * r[0] + r[1] * r[1] + r[2] * r[2] < inlier_sq;
+      }
+      for (size_t i = 0; i < plane_matches.size(); ++i) {
+        if (!plane_matches[i].ok) continue;
+        double r = 0;
+        PointToPlaneResidual(plane_points[i], plane_matches[i].normal, plane_matches[i].offset)(block, &r);
+        result.inliers += r * r < inlier_sq;
+      }
       const SE3 step = pose.inverse() * updated;
       result.pose = updated;
       spdlog::trace("registration round {} gate {:.2f}: {} edge + {} plane matches, cost {:.4g}, LM {} its, step {:.4f} m {:.4f} deg; associate {:.1f} ms, build {:.1f} ms, solve {:.1f} ms",

@@ -21,6 +21,7 @@ void MapFusionConfig::read(ConfigReader& section) {
       .get("clamp_min", clamp_min, 0.0, 0.5)
       .get("clamp_max", clamp_max, 0.5, 1.0)
       .get("free_margin", free_margin, 0.0, 10.0)
+      .get("ray_voxel", ray_voxel, 0.0, 10.0)
       .get("ground_without_rays", ground_without_rays);
   ConfigReader g = section.section("ground");
   ground.read(g);
@@ -92,9 +93,13 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
   const float min_r2 = static_cast<float>(s_->config.min_range * s_->config.min_range);
   const float max_r2 = static_cast<float>(s_->config.max_range * s_->config.max_range);
 
-  // One endpoint per octree leaf (the leaf centre), split into ray endpoints and ground leaves.
+  // One endpoint per octree leaf (the leaf centre), split into ray endpoints and ground leaves;
+  // with ray_voxel > 0 only one ray per ray_voxel cell is cast (every leaf is still a hit).
   octomap::KeySet ray_keys, ground_keys;
   octomap::Pointcloud endpoints;
+  const bool coarse_rays = s_->config.ray_voxel > s_->config.resolution;
+  const float inv_ray_voxel = coarse_rays ? static_cast<float>(1.0 / s_->config.ray_voxel) : 0.f;
+  VoxelHashMap ray_cells(coarse_rays ? scan.size() / 8 + 16 : 16);
   for (size_t i = 0; i < scan.size(); ++i) {
     const Eigen::Vector3f& p = scan.xyz[i];
     if (!p.allFinite()) continue;
@@ -108,7 +113,9 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
     if (is_ground) {
       ground_keys.insert(key);
     } else if (ray_keys.insert(key).second) {
-      endpoints.push_back(tree.keyToCoord(key));
+      const uint32_t next = static_cast<uint32_t>(endpoints.size());
+      if (!coarse_rays || ray_cells.insert(packVoxelKey(voxelKeyOf(p, inv_ray_voxel)), next) == next)
+        endpoints.push_back(tree.keyToCoord(key));
     }
   }
   // Rays: leaves along each ray up to free_margin before its endpoint are observed free, the

@@ -419,6 +419,8 @@ AlignmentResult alignDirect(const ImagePyramid& current, const PinholeCamera& ca
 
     const int max_it = config.max_iterations[std::min<size_t>(level, config.max_iterations.size() - 1)];
     double lambda = config.lm_lambda;
+    // A coarse level only has to land in the finer level's basin: its tolerance grows with it.
+    const double eps = config.convergence_eps * static_cast<double>(1 << level);
     for (int it = 0; it < max_it; ++it) {
       if (lin.total.residuals < static_cast<size_t>(solver.dim())) break;
       Eigen::MatrixXd H = lin.H;
@@ -435,7 +437,7 @@ AlignmentResult alignDirect(const ImagePyramid& current, const PinholeCamera& ca
       } else {
         lambda *= 4.0;
       }
-      if (delta.head<6>().norm() < config.convergence_eps) break;
+      if (delta.head<6>().norm() < eps) break;
     }
     result.outlier_threshold = weighting.cutoff;
   }

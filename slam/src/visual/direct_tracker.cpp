@@ -69,7 +69,7 @@ TrackingResult DirectTracker::track(const cv::Mat& image, const SE3& T_cur_kf_gu
   const Stopwatch watch;
   const Keyframe& kf = keyframe();
   checkImage(image);
-  last_frame_ = ImagePyramid(image, config_.pyramid_levels);
+  last_frame_.assign(image, config_.pyramid_levels);
   const AlignmentReference ref{&kf.points, SE3(), AffineBrightness{}};
   const AlignmentResult a = alignDirect(last_frame_, camera_, {ref}, T_cur_kf_guess, config_.alignment);
   TrackingResult r;

@@ -40,48 +40,63 @@ namespace {
 
 // Interleaves I with its central-difference gradient; the one-pixel border gets zero
 // gradient (lookups never use it: inside() keeps a border of at least one pixel).
-cv::Mat withGradients(const cv::Mat& gray) {
+void withGradients(const cv::Mat& gray, cv::Mat& out) {
   const int w = gray.cols, h = gray.rows;
-  cv::Mat out(h, w, CV_32FC3, cv::Scalar::all(0));
+  out.create(h, w, CV_32FC3);
   for (int v = 0; v < h; ++v) {
     const float* row = gray.ptr<float>(v);
-    const float* up = gray.ptr<float>(v > 0 ? v - 1 : v);
-    const float* down = gray.ptr<float>(v + 1 < h ? v + 1 : v);
     float* o = out.ptr<float>(v);
-    const bool interior_row = v > 0 && v + 1 < h;
-    for (int u = 0; u < w; ++u) {
-      o[3 * u] = row[u];
-      if (interior_row && u > 0 && u + 1 < w) {
-        o[3 * u + 1] = 0.5f * (row[u + 1] - row[u - 1]);
-        o[3 * u + 2] = 0.5f * (down[u] - up[u]);
+    if (v == 0 || v + 1 == h) {
+      for (int u = 0; u < w; ++u) {
+        o[3 * u] = row[u];
+        o[3 * u + 1] = o[3 * u + 2] = 0.0f;
       }
+      continue;
+    }
+    const float* up = gray.ptr<float>(v - 1);
+    const float* down = gray.ptr<float>(v + 1);
+    o[0] = row[0];
+    o[1] = o[2] = 0.0f;
+    o[3 * (w - 1)] = row[w - 1];
+    o[3 * (w - 1) + 1] = o[3 * (w - 1) + 2] = 0.0f;
+    for (int u = 1; u + 1 < w; ++u) {
+      o[3 * u] = row[u];
+      o[3 * u + 1] = 0.5f * (row[u + 1] - row[u - 1]);
+      o[3 * u + 2] = 0.5f * (down[u] - up[u]);
     }
   }
-  return out;
 }
 
-cv::Mat halve(const cv::Mat& gray) {
+void halve(const cv::Mat& gray, cv::Mat& out) {
   const int w = gray.cols / 2, h = gray.rows / 2;
-  cv::Mat out(h, w, CV_32F);
+  out.create(h, w, CV_32F);
   for (int v = 0; v < h; ++v) {
     const float* r0 = gray.ptr<float>(2 * v);
     const float* r1 = gray.ptr<float>(2 * v + 1);
     float* o = out.ptr<float>(v);
     for (int u = 0; u < w; ++u) o[u] = 0.25f * (r0[2 * u] + r0[2 * u + 1] + r1[2 * u] + r1[2 * u + 1]);
   }
-  return out;
 }
 
 }  // namespace
 
-ImagePyramid::ImagePyramid(const cv::Mat& image, int levels) {
+ImagePyramid::ImagePyramid(const cv::Mat& image, int levels) { assign(image, levels); }
+
+void ImagePyramid::assign(const cv::Mat& image, int levels) {
   if (levels < 1) throw Error("visual: pyramid needs at least one level");
-  cv::Mat gray = toGrayFloat(image);
-  levels_.reserve(levels);
+  if ((image.cols >> (levels - 1)) < 8 || (image.rows >> (levels - 1)) < 8)
+    throw Error("visual: image too small for " + std::to_string(levels) + " pyramid levels");
+  if (image.type() == CV_8UC3) {  // the common case, without fresh allocations
+    cv::cvtColor(image, gray8_, cv::COLOR_BGR2GRAY);
+    gray8_.convertTo(gray_[0], CV_32F);
+  } else {
+    gray_[0] = toGrayFloat(image);
+  }
+  levels_.resize(levels);
   for (int l = 0; l < levels; ++l) {
-    if (gray.cols < 8 || gray.rows < 8) throw Error("visual: image too small for " + std::to_string(levels) + " pyramid levels");
-    levels_.push_back(withGradients(gray));
-    if (l + 1 < levels) gray = halve(gray);
+    const cv::Mat& gray = gray_[l % 2];
+    withGradients(gray, levels_[l]);
+    if (l + 1 < levels) halve(gray, gray_[(l + 1) % 2]);
   }
 }
 

@@ -17,6 +17,7 @@ struct WeatherInput {
   cv::Mat range;       // CV_32F distance from the camera centre (m); +inf (or NaN) = sky
   cv::Mat road_mask;   // CV_8U, nonzero on wettable road; empty -> no wet road
   cv::Mat normal;      // CV_32FC3 unit world-frame normals; empty -> road normal = world up
+  cv::Mat sun_visible; // CV_8U 255 where the render's sun lit the pixel (relightApproximate)
   PinholeCamera camera;  // intrinsics of the view (rain: view rays for Fresnel and puddles)
   SE3 T_world_cam;       // pose of the view (world frame z up)
 };
@@ -52,6 +53,22 @@ inline double schlickFresnel(double cos_theta, double f0) {
   const double m = 1.0 - (cos_theta < 0 ? 0 : cos_theta > 1 ? 1 : cos_theta);
   return f0 + (1.0 - f0) * m * m * m * m * m;
 }
+
+/// Shading model of the synthetic renderer (datasets/src/synth/camera_render.cpp), which
+/// relightApproximate inverts: irradiance E(n) = ambient * (0.55 + 0.45 n_z) + sun * max(0, n.l)
+/// (the sun term only where the sun is visible), sky radiance = horizon + (zenith - horizon) *
+/// sqrt(max(0, d_z)) for a view direction d.
+cv::Vec3f shadingIrradiance(const LightingPreset& light, const Eigen::Vector3d& normal, bool sun_visible);
+cv::Vec3f skyRadiance(const LightingPreset& light, const Eigen::Vector3d& view_dir);
+/// Unit world-frame vector towards the sun of a preset.
+Eigen::Vector3d sunDirection(const LightingPreset& light);
+
+/// Relighting without a re-render (the fast path; `WeatherConfig::rerender = false`): per
+/// pixel, albedo = L / E_from(n, sun_visible) and L' = albedo * E_to(n, true); sky pixels get
+/// the new sky. APPROXIMATION: no cast shadows for the new sun (the old shadows are lifted),
+/// specular highlights scale with the diffuse light. Needs linear_rgb, range, normal, camera
+/// and T_world_cam; sun_visible optional (empty: lit wherever n.l > 0).
+cv::Mat relightApproximate(const WeatherInput& in, const LightingPreset& from, const LightingPreset& to);
 
 /// The post-render effect of a variant on a frame rendered with that variant's lighting
 /// (lightingPreset): clear -> unchanged copy, fog -> applyFog, rain -> applyRain,

@@ -10,7 +10,9 @@
 //   sunset    re-render with the low warm sun (renderer shadow rays: long shadows) -> grade
 //   morning   re-render with the low cool sun (long shadows) -> grade
 //   overcast  re-render with ambient light only, no shadows -> low contrast/saturation grade
-// then exposure and synth::toSensorImage (tone curve + seeded sensor noise).
+// then exposure and synth::toSensorImage (tone curve + seeded sensor noise). With
+// WeatherConfig::rerender = false the re-renders are replaced by relightApproximate (no new
+// cast shadows).
 #include <riw/datasets/synth/renderer.hpp>
 #include <riw/datasets/synth/sequence_writer.hpp>
 #include <riw/datasets/weather/camera_weather.hpp>
@@ -21,6 +23,10 @@ namespace riw::weather {
 /// The renderer's light for a preset (sun from elevation/azimuth, colours, shadows;
 /// exposure is applied by renderWeatherVariant, so Lighting::exposure stays 1).
 synth::Lighting toSynthLighting(const LightingPreset& preset);
+
+/// The scene's clear-weather light (what writeSequence renders image_2 with): the scene's sun,
+/// the renderer's default colours.
+LightingPreset clearPreset(const synth::Scene& scene);
 
 /// The buffers of a render: linear_rgb, range, normals, T_world_cam from `frame`, road mask
 /// from the materials flagged is_road, intrinsics of camera `camera` of the scene.

@@ -121,6 +121,10 @@ struct LidarWeatherConfig {
 
 /// All weather effects.
 struct WeatherConfig {
+  /// Rain, sunset, morning, overcast: true -> re-render with the variant's light (cast
+  /// shadows from the new sun, exact shading); false -> relightApproximate on the clear render
+  /// (about 20x faster, no new cast shadows).
+  bool rerender = true;
   FogConfig fog;
   RainConfig rain;
   IlluminationConfig sunset = IlluminationConfig::sunsetDefaults();

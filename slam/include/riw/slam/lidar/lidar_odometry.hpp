@@ -34,6 +34,11 @@ struct LidarOdometryConfig {
   double keyframe_distance = 0.5;   // m since the last keyframe
   double keyframe_angle_deg = 5.0;  // or degrees since the last keyframe
   size_t min_points = 1000;         // fewer points after preprocessing: near-empty scan
+  /// Without a motion prior (the second frame), registration starts from each of these forward
+  /// motions (m per frame along the sensor's x axis: standstill to highway speed) and keeps
+  /// the result with the most inliers; along a featureless road a single start from standstill
+  /// can lock onto the wrong place.
+  std::vector<double> initial_forward_motions{0.0, 1.5, 3.0};
 
   /// Fills the fields present in `reader` (sections preprocess, rings, sweep, features,
   /// registration, map, plus top-level keys); call reader.finish() afterwards.

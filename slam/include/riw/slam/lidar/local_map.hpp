@@ -2,8 +2,9 @@
 // The local map of LOAM's mapping stage (Zhang & Singh 2014, Sec. VI): edge and planar points in
 // the world frame, bounded around the current pose. Stored as voxel maps (each voxel keeps at
 // most N points, the first ones inserted, as KISS-ICP's map, Vizzo et al. 2023, Sec. III-D) with
-// voxels beyond max_distance dropped; a k-d tree per map is rebuilt after every insertion.
-#include <riw/slam/lidar/kd_tree.hpp>
+// voxels beyond max_distance dropped. Each map has two k-d trees: the main tree over all points,
+// rebuilt (after pruning far voxels) every `rebuild_every` insertions, and a small tree over the
+// points accepted since, rebuilt at every insertion; a query merges both.
 
 #include <Eigen/Core>
 #include <memory>
@@ -21,7 +22,10 @@ struct LocalMapConfig {
   VoxelMapConfig edges{0.5, 4, 0.1};
   VoxelMapConfig planes{1.0, 8, 0.2};
   double max_distance = 80.0;  // m from the current position
+  int rebuild_every = 8;       // insertions between rebuilds of the main trees
 };
+
+enum class MapLayer { Edges, Planes };
 
 class LocalMap {
  public:
@@ -30,21 +34,26 @@ class LocalMap {
   LocalMap(LocalMap&&) noexcept;
   LocalMap& operator=(LocalMap&&) noexcept;
 
-  /// Adds world-frame points, drops voxels farther than max_distance from `position` and
-  /// rebuilds both k-d trees.
+  /// Adds world-frame points (each voxel keeps its first max_points_per_voxel). Every
+  /// rebuild_every-th call also drops voxels farther than max_distance from `position` and
+  /// rebuilds the main trees.
   void insert(const std::vector<Eigen::Vector3f>& edges, const std::vector<Eigen::Vector3f>& planes,
               const Eigen::Vector3d& position);
   void clear();
-  bool empty() const { return edge_tree_.empty() && plane_tree_.empty(); }
+  bool empty() const { return size(MapLayer::Edges) + size(MapLayer::Planes) == 0; }
+  size_t size(MapLayer layer) const;
 
-  const KdTree& edges() const { return edge_tree_; }
-  const KdTree& planes() const { return plane_tree_; }
+  /// Up to k nearest map points of the layer within sqrt(max_sq_dist), nearest first; returns
+  /// how many were written to `out` (room for k, k <= 16). Thread-safe (const).
+  int nearest(MapLayer layer, const Eigen::Vector3f& query, int k, Eigen::Vector3f* out, float max_sq_dist) const;
 
  private:
-  struct VoxelGrid;
+  struct Layer;
+  Layer& layer(MapLayer l) { return l == MapLayer::Edges ? *edges_ : *planes_; }
+  const Layer& layer(MapLayer l) const { return l == MapLayer::Edges ? *edges_ : *planes_; }
   LocalMapConfig config_;
-  std::unique_ptr<VoxelGrid> edge_grid_, plane_grid_;
-  KdTree edge_tree_, plane_tree_;
+  std::unique_ptr<Layer> edges_, planes_;
+  int insertions_ = 0;
 };
 
 }  // namespace riw::slam::lidar

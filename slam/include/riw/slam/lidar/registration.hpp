@@ -15,7 +15,7 @@ namespace riw::slam::lidar {
 
 struct RegistrationConfig {
   int max_iterations = 15;          // association + solve rounds
-  int solver_iterations = 5;        // Levenberg-Marquardt iterations per round
+  int solver_iterations = 4;        // Levenberg-Marquardt iterations per round
   int neighbours = 5;               // k of the k-NN line/plane fits
   double max_neighbour_dist = 1.0;  // m; the k-th neighbour must be closer
   double line_eigen_ratio = 3.0;    // edge: largest eigenvalue > ratio * second
@@ -28,8 +28,9 @@ struct RegistrationConfig {
   int num_threads = 2;
   /// Without a motion prior (the second frame) the association gate starts wide and narrows:
   /// these gates (m) are used for `coarse_rounds_each` rounds each before max_neighbour_dist.
-  std::vector<double> coarse_gates{4.0, 2.5, 1.5};
-  int coarse_rounds_each = 3;
+  std::vector<double> coarse_gates{3.0, 1.5};
+  int coarse_rounds_each = 2;
+  double inlier_distance = 0.1;  // m; a residual this small counts as an inlier (for scoring)
 };
 
 /// Motion model for deskewing inside the loop: the sensor moved from `previous_pose` to the
@@ -45,6 +46,7 @@ struct RegistrationResult {
   int iterations = 0;     // association rounds run
   int solver_iterations = 0;
   int edge_matches = 0, plane_matches = 0;  // in the last round
+  int inliers = 0;        // last round's residuals below inlier_distance at the final pose
   double final_cost = 0;
   bool converged = false;
   std::string failure;  // why not converged ("" when converged)

@@ -34,7 +34,10 @@ struct MapFusionConfig {
   double clamp_max = 0.97;
   /// Rays mark space free only up to this distance before their endpoint, so rays that graze a
   /// surface (terrain, walls seen at a shallow angle) do not erode it just before the hit.
-  double free_margin = 0.4;     // m
+  /// > resolution: cast one ray per ray_voxel cell of endpoints (all leaves are still marked
+  /// occupied); fewer rays, faster fusion, sparser carving. 0 = one ray per occupied leaf.
+  double ray_voxel = 0.0;       // m
+  double free_margin = 1.0;     // m (kitti-mini 01: SA after fusion 98.5 % without, 99.3 % with)
   /// Ground points (classified in the sensor frame) are marked occupied without casting their
   /// rays: rays that graze the road would otherwise erode it (the DynamicMap_Benchmark's
   /// "OctoMap w/ ground" variant). Only insert() classifies; insertWorld() takes flags.
@@ -48,7 +51,7 @@ struct MapFusionConfig {
 struct FusionInsertStats {
   size_t input = 0;        // points given
   size_t used = 0;         // finite points within [min_range, max_range]
-  size_t rays = 0;         // rays cast (one per occupied leaf of non-ground points)
+  size_t rays = 0;         // rays cast (one per occupied non-ground leaf, or per ray_voxel cell)
   size_t ground_leaves = 0;
   double ms = 0;
 };

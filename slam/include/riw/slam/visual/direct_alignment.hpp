@@ -36,7 +36,7 @@ struct DirectAlignmentConfig {
   std::vector<int> max_iterations{10, 10, 10};  // per level, index 0 = finest; last repeats
   int coarsest_level = -1;            // -1: the pyramid's coarsest
   int finest_level = 0;               // > 0 stops early (faster, less accurate)
-  double convergence_eps = 1e-4;      // stop a level when |delta xi| (m, rad) is below
+  double convergence_eps = 1e-3;      // stop level l when |delta xi| (m, rad) < eps * 2^l
   int max_point_stride = 8;           // level l uses every min(2^l, this)-th point (1 = all):
                                       //   coarse levels need few points to find the basin
   double lm_lambda = 1e-2;            // initial Levenberg-Marquardt damping (H_ii *= 1 + lambda)

@@ -25,6 +25,8 @@ class ImagePyramid {
   /// Builds `levels` levels from an image (any type toGrayFloat accepts). Each coarser level
   /// averages 2x2 blocks of the finer one (odd trailing rows/columns are dropped).
   ImagePyramid(const cv::Mat& image, int levels);
+  /// Rebuilds in place, reusing the buffers when the size is unchanged (per-frame use).
+  void assign(const cv::Mat& image, int levels);
 
   int levels() const { return static_cast<int>(levels_.size()); }
   bool empty() const { return levels_.empty(); }
@@ -59,6 +61,8 @@ class ImagePyramid {
 
  private:
   std::vector<cv::Mat> levels_;
+  cv::Mat gray_[2];  // scratch: grey level l and l + 1
+  cv::Mat gray8_;    // scratch: 8-bit grey of a colour input
 };
 
 }  // namespace riw::visual
