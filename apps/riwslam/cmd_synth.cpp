@@ -38,7 +38,8 @@ void readConfigFile(const std::string& path, synth::ScenarioConfig& scene, synth
   ConfigReader cam = root.section("camera");
   cam.get("noise_sigma", seq.camera.noise.gaussian_sigma, 0.0f, 100.0f)
       .get("shot_noise", seq.camera.noise.shot_noise, 0.0f, 10.0f)
-      .get("gamma", seq.camera.noise.gamma, 0.5f, 5.0f);
+      .get("gamma", seq.camera.noise.gamma, 0.5f, 5.0f)
+      .get("shadows", seq.shadows);
   wcfg = weather::readWeatherConfig(root.section("weather"));
   root.finish();
 }

@@ -63,6 +63,13 @@ BENCHMARK_CAPTURE(BM_Variant, sunset, Weather::kSunset)->Unit(benchmark::kMillis
 BENCHMARK_CAPTURE(BM_Variant, morning, Weather::kMorning)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Variant, overcast, Weather::kOvercast)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+void BM_RelightApproximate(benchmark::State& state) {  // the fast path (rerender = false)
+  WeatherInput in = scene();
+  const LightingPreset day, sunset = IlluminationConfig::sunsetDefaults().light;
+  for (auto _ : state) benchmark::DoNotOptimize(relightApproximate(in, day, sunset));
+}
+BENCHMARK(BM_RelightApproximate)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_RainWithDrops(benchmark::State& state) {
   WeatherConfig cfg;
   cfg.rain.drops = 20;

@@ -54,8 +54,8 @@ TEST(VisualAlignment, RecoversKnownMotionOnRenderedPair) {
     std::printf("[%s] t_err %.5f m  r_err %.5f deg  inliers %zu/%zu  rms %.3f  it %d\n", robustLossName(loss).c_str(),
                 e.translation, e.rotation_deg, r.stats.inliers, r.stats.points, r.stats.rms_residual, r.iterations);
     EXPECT_TRUE(r.ok);
-    EXPECT_LT(e.translation, 0.0015);  // measured 0.2 mm
-    EXPECT_LT(e.rotation_deg, 0.01);   // measured 0.002 deg
+    EXPECT_LT(e.translation, 0.0015);  // measured 0.2 mm (Huber), 0.5 mm (t)
+    EXPECT_LT(e.rotation_deg, 0.01);   // measured 0.002-0.003 deg
   }
 }
 

@@ -95,7 +95,7 @@ PairErrors trackPairs(const SequenceData& d, const DirectTrackerConfig& cfg, boo
 // image time with the true velocity): at the level of the ground truth's own frame-to-frame
 // accuracy (data README: ICP moves the GT motions by < 1 cm on 07, 1-4 cm on 01).
 TEST(VisualKitti, TracksSequence07AgainstGroundTruth) {
-  // Urban, 9-16 cm per frame. Measured: mean 4.3 mm, max 5.0 mm; mean 0.008 deg, max 0.017 deg.
+  // Urban, 9-16 cm per frame. Measured: mean 4.4 mm, max 5.1 mm; mean 0.008 deg, max 0.017 deg.
   RIW_REQUIRE_SHARED_DATA();
   const PairErrors e = trackPairs(load("07"), {});
   EXPECT_LT(e.mean_t, 0.007);
@@ -105,7 +105,7 @@ TEST(VisualKitti, TracksSequence07AgainstGroundTruth) {
 
 TEST(VisualKitti, TracksSequence01AgainstGroundTruth) {
   // Highway, 1 m per frame; the first pair starts from identity (no velocity yet), the 5-level
-  // pyramid still converges. Measured: mean 1.19 cm, max 1.42 cm; mean 0.047 deg, max 0.079.
+  // pyramid still converges. Measured: mean 1.16 cm, max 1.38 cm; mean 0.047 deg, max 0.079.
   RIW_REQUIRE_SHARED_DATA();
   const PairErrors e = trackPairs(load("01"), {});
   EXPECT_LT(e.mean_t, 0.02);
@@ -143,9 +143,9 @@ TEST(VisualKitti, SlidingWindowOnRealKeyframes) {
     ASSERT_TRUE(w.ok);
     ASSERT_EQ(w.per_keyframe.size(), 3u);
     for (const auto& s : w.per_keyframe) EXPECT_GT(s.inliers, 200u);
-    // Measured 10.4 mm (07) and 12.5 mm (01): the keyframes' absolute GT poses carry the GT's
-    // own errors, so no gain over the 4.4 / 12.2 mm frame-to-keyframe result shows here (the
-    // rendered test shows the window's effect with exact poses).
+    // Measured 7.2 mm (07) and 11.8 mm (01), tracked alone 4.7 / 12.4 mm: the keyframes'
+    // absolute GT poses carry the GT's own errors, so no gain shows here (the rendered test
+    // shows the window's effect with exact poses).
     EXPECT_LT(e_w.translation, std::string(seq) == "07" ? 0.015 : 0.025);
     EXPECT_LT(e_w.rotation_deg, 0.15);
   }
@@ -176,7 +176,7 @@ TEST(VisualKitti, OdometryWithKeyframeSelectionOn07) {
   std::printf("07: %d keyframes, drift after %.2f m: %.4f m (%.2f%%), %.4f deg\n", keyframes, travelled,
               drift.translation, 100 * drift.translation / travelled, drift.rotation_deg);
   EXPECT_GE(keyframes, 2);
-  // Measured 3.4 cm (3.1 %): the ~4 mm per-frame lateral offset above, accumulated.
+  // Measured 3.4 cm (3.2 %): the ~4 mm per-frame lateral offset above, accumulated.
   EXPECT_LT(drift.translation, 0.045);
   EXPECT_LT(drift.rotation_deg, 0.2);
 }

@@ -91,7 +91,8 @@ FrameOutputs renderFrame(SceneRenderer& renderer, size_t frame, const SequenceOp
   const Scene& s = renderer.scene();
   if (options.write_lidar) out.scan = renderer.scanLidar(frame, options.lidar);
   if (options.write_images) {
-    const Lighting light = options.lighting_from_scene ? Lighting::fromSun(s.sun.elevation_deg, s.sun.azimuth_deg) : options.lighting;
+    Lighting light = options.lighting_from_scene ? Lighting::fromSun(s.sun.elevation_deg, s.sun.azimuth_deg) : options.lighting;
+    light.shadows = light.shadows && options.shadows;
     out.camera = renderer.renderCamera(frame, light, options.camera);
   }
   return out;

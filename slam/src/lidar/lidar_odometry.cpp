@@ -242,6 +242,7 @@ LidarOdometryConfig LidarOdometryConfig::fromConfig(ConfigReader reader) {
       .get("max_neighbour_dist", c.registration.max_neighbour_dist, 0.01, 100.0)
       .get("line_eigen_ratio", c.registration.line_eigen_ratio, 1.0, 1e6)
       .get("plane_max_deviation", c.registration.plane_max_deviation, 0.0, 100.0)
+      .get("plane_min_spread", c.registration.plane_min_spread, 0.0, 1.0)
       .get("loss", c.registration.loss)
       .get("loss_scale", c.registration.loss_scale, 1e-6, 100.0)
       .get("converge_translation", c.registration.converge_translation, 0.0, 10.0)

@@ -77,7 +77,7 @@ LineFit fitLine(const std::vector<Eigen::Vector3d>& points, double eigen_ratio) 
   return fit;
 }
 
-PlaneFit fitPlane(const std::vector<Eigen::Vector3d>& points, double max_deviation) {
+PlaneFit fitPlane(const std::vector<Eigen::Vector3d>& points, double max_deviation, double min_spread) {
   PlaneFit fit;
   if (points.size() < 3) return fit;
   const Covariance c = covarianceOf(points);
@@ -86,7 +86,8 @@ PlaneFit fitPlane(const std::vector<Eigen::Vector3d>& points, double max_deviati
   for (const auto& p : points)
     if (std::abs(fit.normal.dot(p) + fit.offset) > max_deviation) return fit;
   // Degenerate (collinear) neighbourhoods have no defined normal.
-  if (!(c.eigen.eigenvalues()[1] > 1e-6)) return fit;
+  const Eigen::Vector3d lambda = c.eigen.eigenvalues();
+  if (!(lambda[1] > 1e-6) || !(lambda[1] > min_spread * lambda[2])) return fit;
   fit.ok = true;
   return fit;
 }
@@ -149,7 +150,7 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
       associate(MapLayer::Planes, plane_points, [&](size_t i, const std::vector<Eigen::Vector3d>* nb) {
         PlaneMatch m;
         if (nb) {
-          const PlaneFit plane = fitPlane(*nb, config.plane_max_deviation);
+          const PlaneFit plane = fitPlane(*nb, config.plane_max_deviation, config.plane_min_spread);
           m.ok = plane.ok, m.normal = plane.normal, m.offset = plane.offset;
         }
         plane_matches[i] = m;

@@ -3,6 +3,7 @@
 #include <riw/slam/map/map_exporter.hpp>
 #include <riw/slam/map/map_fusion.hpp>
 #include <riw/slam/map/point_file_io.hpp>
+#include <riw/slam/map/transform_cloud.hpp>
 
 #include <cstdio>
 #include <sstream>
@@ -30,14 +31,7 @@ MapExporter::MapExporter(std::string dir, const MapExportConfig& config) : dir_(
 }
 
 std::string MapExporter::writeKeyframeScan(size_t frame, const PointCloud& scan_sensor, const SE3& T_world_sensor) const {
-  PointCloud world;
-  world.reserve(scan_sensor.size());
-  const Eigen::Matrix3f R = T_world_sensor.rotation().cast<float>();
-  const Eigen::Vector3f t = T_world_sensor.translation().cast<float>();
-  for (size_t i = 0; i < scan_sensor.size(); ++i) {
-    if (!scan_sensor.xyz[i].allFinite()) continue;
-    world.push(R * scan_sensor.xyz[i] + t, i < scan_sensor.intensity.size() ? scan_sensor.intensity[i] : 0.f);
-  }
+  const PointCloud world = transformCloud(scan_sensor, T_world_sensor);
   PcdWriteOptions options;
   options.viewpoint = T_world_sensor;
   const std::string path = MapLayout::benchmarkScan(dir_, frame);

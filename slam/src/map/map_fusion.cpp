@@ -70,6 +70,7 @@ MapFusion& MapFusion::operator=(MapFusion&&) noexcept = default;
 FusionInsertStats MapFusion::insert(const PointCloud& scan_sensor, const SE3& T_world_sensor) {
   std::vector<uint8_t> ground;
   if (s_->config.ground_without_rays) ground = classifyGround(scan_sensor, s_->config.ground);
+  // Keep one entry per input point (NaNs included) so the ground flags stay aligned.
   PointCloud world;
   world.xyz.resize(scan_sensor.size());
   const Eigen::Matrix3f R = T_world_sensor.rotation().cast<float>();
@@ -132,11 +133,16 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
     const octomap::point3d stop = origin_pt + d * static_cast<float>((length - margin) / length);
     if (tree.computeRayKeys(origin_pt, stop, ray)) free_cells.insert(ray.begin(), ray.end());
   }
+  // Each eager update refreshes its 16 ancestors; when that is more work than one pass over
+  // the whole tree, update the leaves lazily and the inner nodes once afterwards.
+  const size_t updates = free_cells.size() + ray_keys.size() + ground_keys.size();
+  const bool lazy = updates * tree.getTreeDepth() > tree.size();
   for (const octomap::OcTreeKey& k : free_cells)
-    if (!ground_keys.count(k) && !ray_keys.count(k)) tree.updateNode(k, false);
-  for (const octomap::OcTreeKey& k : ray_keys) tree.updateNode(k, true);
+    if (!ground_keys.count(k) && !ray_keys.count(k)) tree.updateNode(k, false, lazy);
+  for (const octomap::OcTreeKey& k : ray_keys) tree.updateNode(k, true, lazy);
   for (const octomap::OcTreeKey& k : ground_keys)
-    if (!ray_keys.count(k)) tree.updateNode(k, true);
+    if (!ray_keys.count(k)) tree.updateNode(k, true, lazy);
+  if (lazy) tree.updateInnerOccupancy();
   stats.rays = endpoints.size();
   stats.ground_leaves = ground_keys.size();
   ++s_->scans;

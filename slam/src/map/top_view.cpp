@@ -60,13 +60,18 @@ cv::Mat renderTopView(const PointCloud& map, const PointCloud& removed, const To
   std::vector<size_t> order(map.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t i, size_t j) { return sign * map.xyz[i][u] < sign * map.xyz[j][u]; });
-  const float range_u = std::max(1e-3f, std::min(hi_u - lo_u, 8.f));
+  // Shade between the 2nd and 98th height percentiles so a few tall trees do not wash it out.
+  float shade_lo = lo_u, range_u = 1.f;
+  if (!order.empty()) {
+    shade_lo = sign * map.xyz[order[order.size() / 50]][u];
+    range_u = std::max(0.5f, sign * map.xyz[order[order.size() - 1 - order.size() / 50]][u] - shade_lo);
+  }
   for (size_t i : order) {
     int x, y;
     if (!map.xyz[i].allFinite() || !pixel(map.xyz[i], x, y)) continue;
-    const float t = std::clamp((sign * map.xyz[i][u] - lo_u) / range_u, 0.f, 1.f);
-    image.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(120 + 135 * t), static_cast<uint8_t>(90 + 140 * t),
-                                          static_cast<uint8_t>(70 + 150 * t));
+    const float t = std::clamp((sign * map.xyz[i][u] - shade_lo) / range_u, 0.f, 1.f);
+    image.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(110 + 145 * t), static_cast<uint8_t>(70 + 170 * t),
+                                          static_cast<uint8_t>(40 + 200 * t));
   }
   for (const Eigen::Vector3f& p : removed.xyz) {
     int x, y;

@@ -111,6 +111,8 @@ NormalEquations accumulateWith(const Loss& loss, const ImagePyramid& current, co
   const float border = kPatternPadding + 1.0f;
   const std::vector<PatternValues>& ref = points.ref[level];
   const std::vector<uint8_t>& valid = points.valid[level];
+  const cv::Mat& image = current.level(level);
+  const size_t row_step = image.step1();  // floats per row
   double sum_r2 = 0, sum_abs = 0;
 
   Eigen::Matrix<double, 6, 6> Hpp = Eigen::Matrix<double, 6, 6>::Zero();
@@ -135,8 +137,16 @@ NormalEquations accumulateWith(const Loss& loss, const ImagePyramid& current, co
     float Ga0 = 0, Ga1 = 0, Gb0 = 0, Gb1 = 0, aa = 0, ab = 0, bb = 0, ra = 0, rb = 0;
     int good = 0;
     float point_r2 = 0, point_abs = 0, point_energy = 0;
+    // The pattern's offsets are whole pixels: one set of bilinear weights serves all 8.
+    const int iu = static_cast<int>(u), iv = static_cast<int>(v);
+    const float du = u - static_cast<float>(iu), dv = v - static_cast<float>(iv);
+    const float w00 = (1 - du) * (1 - dv), w01 = du * (1 - dv), w10 = (1 - du) * dv, w11 = du * dv;
     for (int k = 0; k < kPatternSize; ++k) {
-      const Eigen::Vector3f s = current.sample(level, u + kPattern[k][0], v + kPattern[k][1]);
+      const float* p0 = image.ptr<float>(iv + kPattern[k][1]) + 3 * (iu + kPattern[k][0]);
+      const float* p1 = p0 + row_step;
+      const float s[3] = {w00 * p0[0] + w01 * p0[3] + w10 * p1[0] + w11 * p1[3],
+                          w00 * p0[1] + w01 * p0[4] + w10 * p1[1] + w11 * p1[4],
+                          w00 * p0[2] + w01 * p0[5] + w10 * p1[2] + w11 * p1[5]};
       const float r = s[0] - (ea * ref[i][k] + b);
       if (!(std::abs(r) <= cutoff)) {
         ++ne.outlier_residuals;

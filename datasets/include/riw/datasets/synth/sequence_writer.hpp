@@ -41,6 +41,7 @@ struct SequenceOptions {
   LidarConfig lidar;                     // LiDAR options
   Lighting lighting;                     // clear-weather light (sun from Scene::sun if unset)
   bool lighting_from_scene = true;       // use Lighting::fromSun(Scene::sun) for image_2
+  bool shadows = true;                   // cast shadow rays for image_2
 };
 
 /// The names --weather accepts (besides "clear").

@@ -20,6 +20,9 @@ struct RegistrationConfig {
   double max_neighbour_dist = 1.0;  // m; the k-th neighbour must be closer
   double line_eigen_ratio = 3.0;    // edge: largest eigenvalue > ratio * second
   double plane_max_deviation = 0.2; // m; every neighbour within this of the fitted plane
+  /// Plane neighbourhoods must spread in 2-D: second / largest eigenvalue above this. Points
+  /// along a single ring (a far ground arc) fit any plane through the arc and are rejected.
+  double plane_min_spread = 0.01;
   std::string loss = "huber";       // huber | cauchy | none
   double loss_scale = 0.1;          // m
   double converge_translation = 5e-3;   // m; a round moving less than this (and ...)
@@ -68,12 +71,13 @@ LineFit fitLine(const std::vector<Eigen::Vector3d>& points, double eigen_ratio);
 
 /// A plane n . x + d = 0, |n| = 1, through the points by PCA (normal = eigenvector of the
 /// smallest eigenvalue of their covariance); `ok` false when a point deviates more than
-/// max_deviation from it.
+/// max_deviation from it or the points are close to collinear (middle eigenvalue below
+/// min_spread times the largest).
 struct PlaneFit {
   bool ok = false;
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
   double offset = 0;
 };
-PlaneFit fitPlane(const std::vector<Eigen::Vector3d>& points, double max_deviation);
+PlaneFit fitPlane(const std::vector<Eigen::Vector3d>& points, double max_deviation, double min_spread = 0.01);
 
 }  // namespace riw::slam::lidar

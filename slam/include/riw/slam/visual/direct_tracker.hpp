@@ -8,7 +8,8 @@
 //   if (selector.decide(r).insert) tracker.setKeyframe(image1, scan1, mask1);
 //   WindowRefinement w = tracker.refineWithWindow(r.T_world_cur);   // optional
 // A keyframe is always the most recently tracked frame (or the first frame); its pose is the
-// tracked pose unless one is given (e.g. after a LiDAR scan-to-map refinement).
+// tracked pose unless one is given (e.g. after a LiDAR scan-to-map refinement). One tracker
+// serves one thread (it keeps the last frame's pyramid and the motion model).
 #include <riw/core/camera.hpp>
 #include <riw/core/config.hpp>
 #include <riw/core/point_cloud.hpp>
