@@ -9,6 +9,15 @@
 // read stops the run: the poses so far go to POSES.txt.partial and no POSES.txt is written;
 // --skip-bad-frames instead predicts that frame with constant velocity and goes on.
 //
+// The run report (JSON): sequence, mode, segmenter, config, first_frame, frames, wall_time_s,
+// frames_per_second; timing_ms: per stage ("load", "preprocess", "features", "downsample",
+// "registration", "map_update", "total") {mean_ms, median_ms, max_ms, count};
+// edges_per_frame / planes_per_frame / matches_per_frame / iterations: {mean, median, max, min};
+// converged_frames, keyframes, skipped_frames, dynamic_points_dropped (oracle); warnings:
+// [{frame, message}] (bad frames skipped, near-empty scans, registrations that did not
+// converge, each using the constant-velocity prediction); per_frame: [{frame, edges, planes,
+// matches, iterations, converged, keyframe, skipped, total_ms}].
+//
 // Modes: each is one function from options to exit code (runLidar below); "visual-lidar"
 // (issue 5) is declared but not available yet.
 #include <riw/core/atomic_file.hpp>
@@ -29,12 +38,15 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "pipeline_runner.hpp"
 
 namespace riw::app {
 namespace {
 
 struct RunOptions {
-  std::string sequence, out, mode = "lidar", segmenter = "none", config, frames;
+  std::string sequence, out, mode = "visual-lidar", segmenter = "none", config, frames;
+  std::string image_variant = "image_2", map_out;
+  std::vector<std::string> segmenter_options;
   bool skip_bad_frames = false;
   bool progress = true;
 };
@@ -147,7 +159,12 @@ nlohmann::json runReport(const RunOptions& o, const KittiSequence& seq, const Fr
           {"per_frame", per_frame}};
 }
 
+int runVisualLidar(const RunOptions& o);
+
 int runLidar(const RunOptions& o) {
+  if (o.segmenter != "none" && o.segmenter != "oracle")
+    throw Error("--segmenter " + o.segmenter + " needs images: use --mode visual-lidar");
+  if (!o.map_out.empty()) return runVisualLidar(o);  // the pipeline also maps in lidar mode
   const KittiSequence seq = KittiSequence::open(o.sequence);
   const bool oracle = o.segmenter == "oracle";
   if (oracle && !seq.hasLabels())
@@ -202,8 +219,27 @@ int runLidar(const RunOptions& o) {
   return 0;
 }
 
-int runVisualLidar(const RunOptions&) {
-  throw Error("--mode visual-lidar is not available yet (issue 5); use --mode lidar");
+/// The DV-LOAM pipeline (pipeline_runner.hpp); --map-out and image segmenters work here.
+int runVisualLidar(const RunOptions& o) {
+  PipelineRunOptions p;
+  p.sequence = o.sequence;
+  p.mode = o.mode;
+  p.segmenter = o.segmenter;
+  p.segmenter_options = o.segmenter_options;
+  p.config = o.config;
+  p.frames = o.frames;
+  p.image_variant = o.image_variant;
+  p.map_out = o.map_out;
+  p.partial_path = o.out + ".partial";
+  p.skip_bad_frames = o.skip_bad_frames;
+  p.progress = o.progress;
+  const PipelineRunOutput out = runPipeline(p);
+  kitti::writePoses(o.out, out.poses_cam0);
+  const std::string report = reportPath(o.out);
+  writeFileAtomic(report, [&](std::ostream& s) { s << out.report.dump(2) << "\n"; });
+  spdlog::info("{} frames in {:.1f} s ({:.1f} ms/frame); poses: {}; report: {}", out.poses_cam0.size(), out.wall_s,
+               out.mean_frame_ms, o.out, report);
+  return 0;
 }
 
 }  // namespace
@@ -214,12 +250,17 @@ Command addRunCommand(CLI::App& root) {
   c.cli = root.add_subcommand("run", "Run odometry on a KITTI-layout sequence and write KITTI poses");
   c.cli->add_option("--sequence", o->sequence, "sequence directory (.../sequences/XX)")->required();
   c.cli->add_option("--out", o->out, "output poses (KITTI format); the report goes to <stem>.report.json")->required();
-  c.cli->add_option("--mode", o->mode, "lidar | visual-lidar")
+  c.cli->add_option("--mode", o->mode, "visual-lidar (DV-LOAM pipeline) | lidar (LiDAR odometry on every frame)")
       ->check(CLI::IsMember({"lidar", "visual-lidar"}))
       ->capture_default_str();
-  c.cli->add_option("--segmenter", o->segmenter, "moving-point removal: none | oracle (ground-truth labels)")
-      ->check(CLI::IsMember({"none", "oracle"}))
+  c.cli->add_option("--segmenter", o->segmenter,
+                    "moving-object segmenter: none | oracle (dataset masks / labels) | torchscript | riwnet")
       ->capture_default_str();
+  c.cli->add_option("--segmenter-option", o->segmenter_options, "KEY=VALUE for the segmenter (e.g. model=net.pt)");
+  c.cli->add_option("--image-variant", o->image_variant, "image folder to track on (e.g. image_2_fog)")
+      ->capture_default_str();
+  c.cli->add_option("--map-out", o->map_out,
+                    "write maps here (visual-lidar): cleaned PCD/PLY, octomap.bt, removed points, top view, pcd/ scans");
   c.cli->add_option("--config", o->config, "YAML config (section 'lidar': LidarOdometryConfig fields)");
   c.cli->add_option("--frames", o->frames, "frame range A:B (frames A..B-1; A: or :B open-ended)");
   c.cli->add_flag("--skip-bad-frames", o->skip_bad_frames, "predict unreadable frames and go on instead of stopping");

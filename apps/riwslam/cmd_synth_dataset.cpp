@@ -26,6 +26,9 @@
 //                                                  variants, subsets, counts; written last (a
 //                                                  run that stops early leaves dataset.json.partial
 //                                                  listing the finished scenes)
+// Variants: fog from the clear render's radiance and range; rain, sunset, morning, overcast
+// re-rendered with their own light (low sun -> long cast shadows) then post-processed, see
+// riw/datasets/weather/synth_weather.hpp; config "weather: {rerender: false}" relights instead.
 // Scene SS = 00, 01, ... has scenario urban / highway / jam for SS mod 3 = 0 / 1 / 2 and the
 // generator seed S * 1000 + SS (reproducible alone with `riwslam synth --seed`).
 // Split: in every scene the first frames are train and the last round(N * test_fraction) are
@@ -240,7 +243,9 @@ Command addSynthDatasetCommand(CLI::App& root) {
       ->capture_default_str();
   c.cli->add_flag("--with-lidar", opt->with_lidar, "Also write velodyne/ and labels/ (clear weather)");
   c.cli->add_flag("--quiet", opt->quiet, "No progress lines");
-  c.cli->add_option("--config", opt->config, "YAML config: sections 'scene' (generator) and 'weather'");
+  c.cli->add_option("--config", opt->config, "YAML config: sections 'scene' (generator; scenario, seed and frames are set per scene) and "
+                    "'weather' (fog, rain, sunset, morning, overcast, lidar; 'rerender: false' relights the clear "
+                    "render instead of re-rendering: faster, no new cast shadows)");
   c.run = [opt] { return runSynthDataset(*opt); };
   return c;
 }

@@ -1,6 +1,8 @@
 // `riwslam synth-dataset` end to end on a tiny dataset (3 scenes x 2 frames, all scenarios):
 // every listed file exists, splits are disjoint and cover every frame, subsets hold the right
 // variants, the same seed gives the same bytes, bad options fail cleanly.
+#include <riw/datasets/kitti_io.hpp>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -40,17 +42,15 @@ std::vector<std::vector<std::string>> readTable(const std::string& path) {
 
 class SynthDatasetCli : public ::testing::Test {
  protected:
-  // The relighting fast path keeps this test quick; the re-render path of each variant is
+  // Default settings (variants re-rendered with their light); the relighting fast path is
   // tested in tests/datasets/test_weather_synth.cpp.
   static void SetUpTestSuite() {
     dir_ = std::make_unique<TempDir>();
-    test::writeFile(config(), "weather:\n  rerender: false\n");
     result_ = runCli(args(dir_->path() + "/data", 3, 5));
   }
-  static std::string config() { return dir_->path() + "/fast.yaml"; }
   static std::string args(const std::string& out, int scenes, int seed) {
     return "synth-dataset --out " + out + " --scenes " + std::to_string(scenes) + " --frames 2 --seed " +
-           std::to_string(seed) + " --quiet --config " + config();
+           std::to_string(seed) + " --quiet";
   }
   static void TearDownTestSuite() { dir_.reset(); }
   static std::string root() { return dir_->path() + "/data"; }
@@ -169,6 +169,20 @@ TEST_F(SynthDatasetCli, SameSeedSameBytes) {
   TempDir other;
   ASSERT_EQ(runCli(args(other.path(), 1, 6)).exit_code, 0);
   EXPECT_NE(readFile(root() + "/sequences/00/image_2/000000.png"), readFile(other.file("sequences/00/image_2/000000.png")));
+}
+
+TEST(SynthDatasetCliLidar, WithLidarWritesScansAndLabels) {
+  TempDir dir;
+  test::writeFile(dir.file("fast.yaml"), "weather:\n  rerender: false\n");
+  const auto r = runCli("synth-dataset --out " + dir.file("d") + " --scenes 1 --frames 2 --with-lidar --quiet --config " +
+                        dir.file("fast.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"000000", "000001"}) {
+    const PointCloud scan = kitti::readVelodyne(dir.file("d/sequences/00/velodyne/") + f + ".bin");
+    EXPECT_GT(scan.size(), 50000u);
+    EXPECT_EQ(kitti::readLabels(dir.file("d/sequences/00/labels/") + f + ".label", scan.size()).size(), scan.size());
+  }
+  EXPECT_TRUE(nlohmann::json::parse(readFile(dir.file("d/dataset.json")))["with_lidar"].get<bool>());
 }
 
 TEST(SynthDatasetCliErrors, BadOptionsFailCleanly) {

@@ -23,6 +23,19 @@ double maxRssMb() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
+/// User + system CPU seconds of the whole process (all threads). On a loaded machine the
+/// wall time is inflated; the CPU time per frame / 2 is the 2-core wall time it implies.
+double processCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+void cpuCounters(benchmark::State& state, double cpu0) {
+  const double per_frame = (processCpuSeconds() - cpu0) / static_cast<double>(state.iterations());
+  state.counters["cpu_ms_per_frame"] = 1e3 * per_frame;
+  state.counters["fps_2cores_from_cpu"] = 2.0 / per_frame;
+}
+
 ScenarioConfig urban() {
   ScenarioConfig c;
   c.frames = 200;
@@ -54,8 +67,10 @@ BENCHMARK(BM_BuildBvh)->Unit(benchmark::kMillisecond);
 void BM_LidarScan(benchmark::State& state) {
   World& w = world();
   size_t i = 0, points = 0;
+  const double cpu0 = processCpuSeconds();
   for (auto _ : state) points += w.renderer->scanLidar(i++ % w.scene.frames).cloud.size();
   state.counters["points"] = static_cast<double>(points) / static_cast<double>(state.iterations());
+  cpuCounters(state, cpu0);
   state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_LidarScan)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -66,7 +81,9 @@ void BM_CameraRender(benchmark::State& state) {
   size_t i = 0;
   CameraRenderOptions opt;
   opt.noise_seed = 7;
+  const double cpu0 = processCpuSeconds();
   for (auto _ : state) benchmark::DoNotOptimize(w.renderer->renderCamera(i++ % w.scene.frames, light, opt).bgr.data);
+  cpuCounters(state, cpu0);
   state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CameraRender)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -79,6 +96,7 @@ void BM_FullFrame(benchmark::State& state) {
   SequenceOptions opt;
   opt.camera.noise_seed = 7;
   size_t i = 0;
+  const double cpu0 = processCpuSeconds();
   for (auto _ : state) {
     const size_t f = i++ % w.scene.frames;
     FrameOutputs out = renderFrame(*w.renderer, f, opt);
@@ -88,6 +106,7 @@ void BM_FullFrame(benchmark::State& state) {
     riw::writeImageAtomic(dir.file(name + ".png"), out.camera.bgr);
     riw::writeImageAtomic(dir.file(name + "_mask.png"), out.camera.moving_id);
   }
+  cpuCounters(state, cpu0);
   state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["max_rss_mb"] = maxRssMb();
 }

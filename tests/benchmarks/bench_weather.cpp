@@ -129,6 +129,18 @@ BENCHMARK_CAPTURE(BM_SynthVariant, sunset, Weather::kSunset)->Unit(benchmark::kM
 BENCHMARK_CAPTURE(BM_SynthVariant, morning, Weather::kMorning)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SynthVariant, overcast, Weather::kOvercast)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+void BM_SynthVariantFast(benchmark::State& state, Weather w) {  // WeatherConfig::rerender = false
+  SynthFrame& f = synthFrame();
+  WeatherConfig cfg;
+  cfg.rerender = false;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(renderWeatherVariant(*f.renderer, 10, w, f.clear, cfg, f.options));
+  state.SetLabel("urban 1241x376, relit");
+}
+BENCHMARK_CAPTURE(BM_SynthVariantFast, rain, Weather::kRain)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SynthVariantFast, sunset, Weather::kSunset)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SynthVariantFast, overcast, Weather::kOvercast)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_SynthClearRender(benchmark::State& state) {  // reference: the clear image_2 render
   SynthFrame& f = synthFrame();
   const auto light = riw::synth::Lighting::fromSun(f.scene.sun.elevation_deg, f.scene.sun.azimuth_deg);

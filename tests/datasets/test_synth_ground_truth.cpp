@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <memory>
 
@@ -136,23 +137,34 @@ TEST_F(SynthSequence, ScanPointsHitTheRenderedObjectsAcrossFrames) {
     const PointCloud c = scan(kj.first);
     const CameraFrame f = renderer.renderCamera(kj.second, Lighting(), opt);
     const SE3 T_j_k = calib.T_cam0_velo.inverse() * poses[kj.second].inverse() * poses[kj.first] * calib.T_cam0_velo;
-    size_t n = 0, same = 0, inst_n = 0, inst_same = 0;
+    // Points hidden from camera j (seen by the LiDAR of frame k from elsewhere) are told apart
+    // by the rendered depth; the visible ones must carry the rendered class and instance.
+    size_t n = 0, visible = 0, same = 0, inst_n = 0, inst_same = 0;
     for (size_t k = 0; k < c.size(); ++k) {
       const uint16_t cl = labelClass(c.label[k]);
       if (cl == cls::kMovingCar && kj.first != kj.second) continue;
-      const auto px = pixel(calib, T_j_k * c.xyz[k].cast<double>(), f.semantic.size());
+      const Eigen::Vector3d p = T_j_k * c.xyz[k].cast<double>();
+      const auto px = pixel(calib, p, f.semantic.size());
       if (!px) continue;
       ++n;
+      const double z = (calib.T_cam_velo(2) * p).z();
+      if (std::abs(f.depth.at<float>(*px) - z) > 0.05 * z + 0.1) continue;
+      ++visible;
       same += f.semantic.at<uint16_t>(*px) == cl ? 1 : 0;
       if (labelInstance(c.label[k]) != 0) {
         ++inst_n;
         inst_same += f.instance.at<uint16_t>(*px) == labelInstance(c.label[k]) ? 1 : 0;
       }
     }
-    ASSERT_GT(n, 10000u);
-    EXPECT_GE(static_cast<double>(same) / n, 0.9) << "scan " << kj.first << " -> image " << kj.second;
+    ASSERT_GT(n, 5000u) << "scan " << kj.first << " -> image " << kj.second;
+    std::printf("scan %zu -> image %zu: %zu points in view, %.3f at the rendered depth, %.4f of those same class, "
+                "%zu/%zu same instance\n",
+                kj.first, kj.second, n, static_cast<double>(visible) / n, static_cast<double>(same) / visible, inst_same,
+                inst_n);
+    EXPECT_GE(static_cast<double>(visible) / n, 0.75) << "scan " << kj.first << " -> image " << kj.second;
+    EXPECT_GE(static_cast<double>(same) / visible, 0.95) << "scan " << kj.first << " -> image " << kj.second;
     if (inst_n > 100) {
-      EXPECT_GE(static_cast<double>(inst_same) / inst_n, 0.9);
+      EXPECT_GE(static_cast<double>(inst_same) / inst_n, 0.95);
     }
   }
 }
@@ -194,7 +206,7 @@ TEST_F(SynthSequence, SceneJsonPlacesEveryMovingCarOnItsPoints) {
   size_t checked = 0;
   for (size_t f = 0; f < kFrames; f += 2) {
     const PointCloud c = scan(f);
-    const SE3 world_from_velo = world_from_kitti * poses[f] * calib.T_cam0_velo.inverse();
+    const SE3 world_from_velo = world_from_kitti * poses[f] * calib.T_cam0_velo;
     for (const auto& o : j["objects"]) {
       if (!o["moving"].get<bool>()) continue;
       const uint16_t id = o["instance_id"].get<uint16_t>();

@@ -149,8 +149,7 @@ TEST(WeatherSynth, VariantsAreSeededAndChangeOnlyAppearance) {
   WeatherConfig rerender, fast;
   fast.rerender = false;
   for (Weather w : {Weather::kFog, Weather::kRain, Weather::kOvercast, Weather::kSunset, Weather::kMorning}) {
-    // Sunset and morning re-render with cast shadows; the fast path is tested for them here.
-    const WeatherConfig& cfg = (w == Weather::kSunset || w == Weather::kMorning) ? fast : rerender;
+    const WeatherConfig& cfg = rerender;
     const cv::Mat a = renderWeatherVariant(renderer, 2, w, clear, cfg, options);
     const cv::Mat b = renderWeatherVariant(renderer, 2, w, clear, cfg, options);
     ASSERT_EQ(a.type(), CV_8UC3) << weatherName(w);
@@ -165,6 +164,12 @@ TEST(WeatherSynth, VariantsAreSeededAndChangeOnlyAppearance) {
       EXPECT_LT(mean, clear_mean) << "rain is darker";
     }
   }
+  // Low sun: long cast shadows (and more surfaces turned away) leave far fewer pixels sunlit
+  // than under the clear render's high sun; the fast path cannot cast new shadows.
+  const synth::CameraFrame low = renderer.renderCamera(2, toSynthLighting(IlluminationConfig::sunsetDefaults().light), options);
+  EXPECT_LT(cv::countNonZero(low.sun_visible), 0.8 * cv::countNonZero(clear.sun_visible));
+  const cv::Mat sunset_fast = renderWeatherVariant(renderer, 2, Weather::kSunset, clear, fast, options);
+  EXPECT_GT(cv::norm(sunset_fast, clear.bgr, cv::NORM_L1) / sunset_fast.total(), 10.0);
   // The fast path and the re-render agree for ambient-only light.
   const cv::Mat slow = renderWeatherVariant(renderer, 2, Weather::kOvercast, clear, rerender, options);
   const cv::Mat quick = renderWeatherVariant(renderer, 2, Weather::kOvercast, clear, fast, options);

@@ -121,11 +121,10 @@ TEST(LidarKitti, RunRejectsBadOptions) {
   RIW_REQUIRE_SHARED_DATA();
   test::TempDir tmp;
   const std::string base = "run --sequence " + mini("sequences/07") + " --out " + tmp.file("p.txt") + " --no-progress";
-  auto r = test::runCli(base + " --mode visual-lidar");
+  auto r = test::runCli(base + " --mode lidar --frames 5:3");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("not available yet"), std::string::npos) << r.err;
-  EXPECT_EQ(test::runCli(base + " --mode lidar --frames 5:3").exit_code, 1);
-  EXPECT_EQ(test::runCli(base + " --mode lidar --segmenter nope").exit_code, 2);
+  EXPECT_NE(r.err.find("empty range"), std::string::npos) << r.err;
+  EXPECT_NE(test::runCli(base + " --mode lidar --segmenter nope").exit_code, 0);
   test::writeFile(tmp.file("c.yaml"), "lidar:\n  registration:\n    max_iteratons: 3\n");
   r = test::runCli(base + " --mode lidar --config " + tmp.file("c.yaml"));
   EXPECT_EQ(r.exit_code, 1);

@@ -230,7 +230,7 @@ void SceneRenderer::Impl::occluded16(const Eigen::Vector3f* orgs, const Eigen::V
                                      float tfar, bool* blocked) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(64) RTCRay16 ray;
   alignas(64) int mask[16];
   // Inactive lanes get a copy of an active lane's origin and an empty interval (their data is

@@ -14,12 +14,18 @@ Eigen::Vector3d sunDirection(const LightingPreset& l) {
   return Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
 }
 
-cv::Vec3f shadingIrradiance(const LightingPreset& l, const Eigen::Vector3d& n, bool sun_visible) {
+namespace {
+cv::Vec3f irradiance(const LightingPreset& l, const Eigen::Vector3d& sun, const Eigen::Vector3d& n, bool sun_visible) {
   const double hemi = 0.55 + 0.45 * n.z();
-  const double ndl = sun_visible ? std::max(0.0, n.dot(sunDirection(l))) : 0.0;
+  const double ndl = sun_visible ? std::max(0.0, n.dot(sun)) : 0.0;
   cv::Vec3f e;
   for (int k = 0; k < 3; ++k) e[k] = static_cast<float>(l.ambient[k] * hemi + l.sun_colour[k] * ndl);
   return e;
+}
+}  // namespace
+
+cv::Vec3f shadingIrradiance(const LightingPreset& l, const Eigen::Vector3d& n, bool sun_visible) {
+  return irradiance(l, sunDirection(l), n, sun_visible);
 }
 
 cv::Vec3f skyRadiance(const LightingPreset& l, const Eigen::Vector3d& d) {
@@ -35,7 +41,7 @@ cv::Mat relightApproximate(const WeatherInput& in, const LightingPreset& from, c
   detail::requireBuffer(in.normal, in.linear_rgb, CV_32FC3, "relight", "normal", false);
   detail::requireBuffer(in.sun_visible, in.linear_rgb, CV_8U, "relight", "sun_visible", true);
   const Eigen::Matrix3d R = in.T_world_cam.rotation();
-  const Eigen::Vector3d l_from = sunDirection(from);
+  const Eigen::Vector3d l_from = sunDirection(from), l_to = sunDirection(to);
   const double fx = in.camera.fx > 0 ? in.camera.fx : 1.0, fy = in.camera.fy > 0 ? in.camera.fy : 1.0;
   cv::Mat out(in.linear_rgb.size(), CV_32FC3);
   cv::parallel_for_(cv::Range(0, out.rows), [&](const cv::Range& rows) {
@@ -53,8 +59,8 @@ cv::Mat relightApproximate(const WeatherInput& in, const LightingPreset& from, c
         }
         const Eigen::Vector3d n(N[x][0], N[x][1], N[x][2]);
         const bool lit_before = vis ? vis[x] != 0 : n.dot(l_from) > 0;
-        const cv::Vec3f e_from = shadingIrradiance(from, n, lit_before);
-        const cv::Vec3f e_to = shadingIrradiance(to, n, true);
+        const cv::Vec3f e_from = irradiance(from, l_from, n, lit_before);
+        const cv::Vec3f e_to = irradiance(to, l_to, n, true);
         for (int k = 0; k < 3; ++k) o[x][k] = L[x][k] * e_to[k] / std::max(e_from[k], 1e-4f);
       }
     }

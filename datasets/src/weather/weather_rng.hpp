@@ -26,8 +26,8 @@ class Rng {
 
 /// Hash of an integer lattice point to [0, 1) (value noise).
 inline double latticeValue(int64_t x, int64_t y, uint64_t seed) {
-  const uint64_t h = splitmix64(seed ^ splitmix64(static_cast<uint64_t>(x) * 0x9E3779B1ull ^
-                                                  static_cast<uint64_t>(y) * 0x85EBCA77C2B2AE63ull));
+  const uint64_t h = splitmix64(seed ^ (static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull) ^
+                                (static_cast<uint64_t>(y) * 0xC2B2AE3D27D4EB4Full));
   return static_cast<double>(h >> 11) * 0x1.0p-53;
 }
 

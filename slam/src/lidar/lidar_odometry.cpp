@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <optional>
 
 namespace riw::slam::lidar {
 namespace {
@@ -61,33 +62,37 @@ struct LidarOdometry::Impl {
            rotationAngle(moved.rotation()) * 180.0 / M_PI >= config.keyframe_angle_deg;
   }
 
-  /// Registration from several forward-motion hypotheses; the one with the most inliers wins.
+  /// Registration from several forward-motion hypotheses: each runs the coarse-to-fine gates
+  /// and a few fine rounds, the one with the most inliers is refined to convergence.
   RegistrationResult registerWithoutPrior(const FeatureSet& edges, const FeatureSet& planes, const SE3& from,
                                           const DeskewModel& deskew) const {
-    RegistrationResult best;
-    bool have = false;
-    int rounds = 0;
     std::vector<double> motions = config.initial_forward_motions;
     if (motions.empty()) motions.push_back(0.0);
-    for (double forward : motions) {
-      const SE3 guess = from * SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(forward, 0, 0));
-      RegistrationResult reg = registerToMap(edges, planes, map, guess, false, deskew, config.registration);
+    RegistrationConfig trial = config.registration;
+    trial.max_iterations = std::min(trial.max_iterations, 2);
+    RegistrationResult best;
+    int rounds = 0;
+    for (size_t h = 0; h < motions.size(); ++h) {
+      const SE3 guess = from * SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(motions[h], 0, 0));
+      RegistrationResult reg = registerToMap(edges, planes, map, guess, false, deskew, trial);
       rounds += reg.iterations;
-      spdlog::debug("start {:.1f} m forward: {} at ({:.3f}, {:.3f}, {:.3f}), {} inliers of {} matches", forward,
-                    reg.converged ? "converged" : "not converged", reg.pose.translation().x(), reg.pose.translation().y(),
-                    reg.pose.translation().z(), reg.inliers, reg.edge_matches + reg.plane_matches);
-      const bool better = !have || (reg.converged && !best.converged) ||
-                          (reg.converged == best.converged && reg.inliers > best.inliers);
-      if (better) best = reg, have = true;
+      spdlog::debug("start {:.1f} m forward: at ({:.3f}, {:.3f}, {:.3f}), {} inliers of {} matches", motions[h],
+                    reg.pose.translation().x(), reg.pose.translation().y(), reg.pose.translation().z(), reg.inliers,
+                    reg.edge_matches + reg.plane_matches);
+      if (h == 0 || reg.inliers > best.inliers) best = reg;
     }
-    best.iterations = rounds;
-    return best;
+    RegistrationResult refined = registerToMap(edges, planes, map, best.pose, true, deskew, config.registration);
+    refined.iterations += rounds;
+    return refined;
   }
 
-  LidarFrameResult process(const PointCloud& scan) {
+  /// guess/previous_frame set: the initial guess comes from outside (visual odometry on the
+  /// pipeline's keyframes) and the sweep motion for deskewing from the frame before.
+  LidarFrameResult process(const PointCloud& scan, const std::optional<SE3>& guess = std::nullopt,
+                           const std::optional<SE3>& previous_frame = std::nullopt) {
     LidarFrameResult r;
     r.index = poses.size();
-    r.prediction = predict();
+    r.prediction = guess ? *guess : predict();
     r.input_points = scan.size();
     if (scan.dynamic.size() == scan.size())
       for (uint8_t d : scan.dynamic) r.dynamic_points += d ? 1 : 0;
@@ -122,9 +127,13 @@ struct LidarOdometry::Impl {
       r.pose = r.prediction;
       r.converged = true;
       stage("registration");
+      if (previous_frame) {
+        velocity = previous_frame->inverse() * r.pose;
+        has_velocity = true;
+      }
       insertKeyframe(features.less_sharp, features.less_flat, r.pose, has_velocity ? velocity : SE3());
       r.keyframe = true;
-      bootstrap_pending = !has_velocity;
+      bootstrap_pending = !has_velocity && config.deskew;
       if (bootstrap_pending) {
         first_edges = features.less_sharp;
         first_planes = features.less_flat;
@@ -135,10 +144,12 @@ struct LidarOdometry::Impl {
       return r;
     }
 
-    const DeskewModel deskew{config.deskew, poses.back(), config.sweep.reference};
-    RegistrationResult reg = has_velocity ? registerToMap(edges, planes, map, r.prediction, true, deskew, config.registration)
-                                          : registerWithoutPrior(edges, planes, r.prediction, deskew);
-    if (bootstrap_pending && reg.converged) {
+    const SE3 previous = previous_frame ? *previous_frame : poses.back();
+    const DeskewModel deskew{config.deskew, previous, config.sweep.reference};
+    RegistrationResult reg = has_velocity || guess
+                                 ? registerToMap(edges, planes, map, r.prediction, true, deskew, config.registration)
+                                 : registerWithoutPrior(edges, planes, r.prediction, deskew);
+    if (bootstrap_pending && reg.converged && config.deskew && !guess) {
       // The first motion is known now: deskew the first frame with it, re-seed the map, refine.
       const SE3 first_motion = poses.back().inverse() * reg.pose;
       map.clear();
@@ -146,6 +157,8 @@ struct LidarOdometry::Impl {
       const int rounds = reg.iterations;
       reg = registerToMap(edges, planes, map, reg.pose, true, deskew, config.registration);
       reg.iterations += rounds;
+    }
+    if (bootstrap_pending && reg.usable) {
       bootstrap_pending = false;
       first_edges = FeatureSet();
       first_planes = FeatureSet();
@@ -155,17 +168,18 @@ struct LidarOdometry::Impl {
     r.edge_matches = reg.edge_matches;
     r.plane_matches = reg.plane_matches;
     r.converged = reg.converged;
-    if (reg.converged) {
+    if (reg.usable) {
       r.pose = reg.pose;
       velocity = poses.back().inverse() * r.pose;
       has_velocity = true;
+      if (!reg.converged) r.warning = "registration converged slowly (" + reg.failure + "): using its result";
     } else {
       r.pose = r.prediction;
       r.warning = "registration did not converge (" + reg.failure + "): using the prediction";
     }
     stage("registration");
 
-    if (reg.converged && isKeyframe(r.pose)) {
+    if (reg.usable && isKeyframe(r.pose)) {
       insertKeyframe(features.less_sharp, features.less_flat, r.pose, velocity);
       r.keyframe = true;
     }
@@ -193,6 +207,9 @@ LidarOdometry::LidarOdometry(LidarOdometry&&) noexcept = default;
 LidarOdometry& LidarOdometry::operator=(LidarOdometry&&) noexcept = default;
 
 LidarFrameResult LidarOdometry::process(const PointCloud& scan) { return impl_->process(scan); }
+LidarFrameResult LidarOdometry::process(const PointCloud& scan, const SE3& guess, const SE3& previous_frame_pose) {
+  return impl_->process(scan, guess, previous_frame_pose);
+}
 LidarFrameResult LidarOdometry::skipFrame(const std::string& reason) { return impl_->skipFrame(reason); }
 const std::vector<SE3>& LidarOdometry::poses() const { return impl_->poses; }
 const LidarOdometryConfig& LidarOdometry::config() const { return impl_->config; }
@@ -251,7 +268,8 @@ LidarOdometryConfig LidarOdometryConfig::fromConfig(ConfigReader reader) {
       .get("num_threads", c.registration.num_threads, 1, 256)
       .get("coarse_gates", c.registration.coarse_gates)
       .get("coarse_rounds_each", c.registration.coarse_rounds_each, 0, 100)
-      .get("inlier_distance", c.registration.inlier_distance, 0.0, 10.0);
+      .get("inlier_distance", c.registration.inlier_distance, 0.0, 10.0)
+      .get("usable_factor", c.registration.usable_factor, 1.0, 1e6);
   if (c.registration.loss != "huber" && c.registration.loss != "cauchy" && c.registration.loss != "none")
     throw Error("registration.loss must be huber, cauchy or none, not '" + c.registration.loss + "'");
   ConfigReader map = reader.section("map");

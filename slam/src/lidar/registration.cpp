@@ -12,6 +12,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <memory>
 
@@ -224,8 +225,10 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
                     result.iterations, gate, n_edges, n_planes, summary.final_cost, summary.iterations.size(),
                     step.translation().norm(), rotationAngle(step.rotation()) * 180.0 / M_PI, associate_ms, build_ms,
                     round_watch.elapsedMs() - associate_ms - build_ms);
-      const bool small = step.translation().norm() < config.converge_translation &&
-                         rotationAngle(step.rotation()) * 180.0 / M_PI < config.converge_rotation_deg;
+      result.last_step_m = step.translation().norm();
+      result.last_step_deg = rotationAngle(step.rotation()) * 180.0 / M_PI;
+      const bool small = result.last_step_m < config.converge_translation &&
+                         result.last_step_deg < config.converge_rotation_deg;
       if (small) {
         stage_converged = true;
         break;
@@ -233,7 +236,14 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
     }
     if (fine) {
       result.converged = stage_converged;
-      if (!stage_converged) result.failure = "no convergence in " + std::to_string(rounds) + " rounds";
+      result.usable = stage_converged || (result.last_step_m < config.usable_factor * config.converge_translation &&
+                                          result.last_step_deg < config.usable_factor * config.converge_rotation_deg);
+      if (!stage_converged) {
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "no convergence in %d rounds, last step %.3f m %.3f deg", rounds,
+                      result.last_step_m, result.last_step_deg);
+        result.failure = buf;
+      }
     }
   }
   return result;

@@ -34,18 +34,16 @@ cv::Mat renderTopView(const PointCloud& map, const PointCloud& removed, const To
   float sign = 1;
   axesFor(config.up_axis, a, b, u, sign);
   float lo_a = std::numeric_limits<float>::max(), lo_b = lo_a, hi_a = -lo_a, hi_b = -lo_a;
-  float lo_u = lo_a, hi_u = -lo_a;
   auto extend = [&](const PointCloud& c) {
     for (const Eigen::Vector3f& p : c.xyz) {
       if (!p.allFinite()) continue;
       lo_a = std::min(lo_a, p[a]), hi_a = std::max(hi_a, p[a]);
       lo_b = std::min(lo_b, p[b]), hi_b = std::max(hi_b, p[b]);
-      lo_u = std::min(lo_u, sign * p[u]), hi_u = std::max(hi_u, sign * p[u]);
     }
   };
   extend(map);
   extend(removed);
-  if (lo_a > hi_a) lo_a = lo_b = lo_u = 0, hi_a = hi_b = hi_u = 1;
+  if (lo_a > hi_a) lo_a = lo_b = 0, hi_a = hi_b = 1;
   const double span = std::max(hi_a - lo_a, hi_b - lo_b);
   const double px = std::max(config.pixel_size, span / std::max(1, config.max_side - 2 * config.margin));
   const int w = static_cast<int>((hi_a - lo_a) / px) + 2 * config.margin + 1;
@@ -61,7 +59,7 @@ cv::Mat renderTopView(const PointCloud& map, const PointCloud& removed, const To
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t i, size_t j) { return sign * map.xyz[i][u] < sign * map.xyz[j][u]; });
   // Shade between the 2nd and 98th height percentiles so a few tall trees do not wash it out.
-  float shade_lo = lo_u, range_u = 1.f;
+  float shade_lo = 0.f, range_u = 1.f;
   if (!order.empty()) {
     shade_lo = sign * map.xyz[order[order.size() / 50]][u];
     range_u = std::max(0.5f, sign * map.xyz[order[order.size() - 1 - order.size() / 50]][u] - shade_lo);

@@ -70,6 +70,11 @@ class LidarOdometry {
 
   /// Registers the next scan (sensor frame; points with `dynamic` set are dropped).
   LidarFrameResult process(const PointCloud& scan);
+  /// Registers a scan from an external initial guess T_world_sensor (the pipeline's visual
+  /// estimate of a keyframe) instead of the constant-velocity prediction. previous_frame_pose is
+  /// the pose of the frame just before this scan (it may not have been processed here): their
+  /// difference is the sweep motion used for deskewing. Frames need not be consecutive.
+  LidarFrameResult process(const PointCloud& scan, const SE3& guess, const SE3& previous_frame_pose);
   /// Advances one frame without a scan, with the constant-velocity prediction.
   LidarFrameResult skipFrame(const std::string& reason);
 

@@ -34,6 +34,7 @@ struct RegistrationConfig {
   std::vector<double> coarse_gates{3.0, 1.5};
   int coarse_rounds_each = 2;
   double inlier_distance = 0.1;  // m; a residual this small counts as an inlier (for scoring)
+  double usable_factor = 10.0;   // see RegistrationResult::usable
 };
 
 /// Motion model for deskewing inside the loop: the sensor moved from `previous_pose` to the
@@ -51,7 +52,11 @@ struct RegistrationResult {
   int edge_matches = 0, plane_matches = 0;  // in the last round
   int inliers = 0;        // last round's residuals below inlier_distance at the final pose
   double final_cost = 0;
-  bool converged = false;
+  bool converged = false;  // the last round moved less than the convergence thresholds
+  /// Not converged but still trustworthy: enough correspondences and the last round moved less
+  /// than usable_factor times the thresholds (slow convergence, not divergence).
+  bool usable = false;
+  double last_step_m = 0, last_step_deg = 0;
   std::string failure;  // why not converged ("" when converged)
 };
 

@@ -26,7 +26,7 @@ namespace riw::slam {
 struct MapFusionConfig {
   double resolution = 0.2;      // m, octree leaf size
   double map_voxel = 0.1;       // m, accumulated point map voxel (should divide resolution)
-  double max_range = 50.0;      // m; farther points carve free space up to here, no endpoint
+  double max_range = 50.0;      // m; farther points are ignored (no ray, no map point)
   double min_range = 2.5;       // m; closer points (the ego vehicle) are ignored
   double prob_hit = 0.7;        // OctoMap sensor model
   double prob_miss = 0.45;     // (OctoMap's default 0.4 erodes ~1 % of the static points of kitti-mini 07)

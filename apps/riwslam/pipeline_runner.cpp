@@ -1,0 +1,218 @@
+#include "pipeline_runner.hpp"
+
+#include <riw/core/atomic_file.hpp>
+#include <riw/core/error.hpp>
+#include <riw/core/progress.hpp>
+#include <riw/core/timing.hpp>
+#include <riw/datasets/kitti_io.hpp>
+#include <riw/slam/map/map_exporter.hpp>
+
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include "segmenters.hpp"
+
+namespace riw::app {
+
+std::pair<size_t, size_t> parseFrameRange(const std::string& text, size_t n) {
+  if (text.empty()) return {0, n};
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) throw Error("--frames '" + text + "': expected A:B");
+  auto parse = [&](const std::string& s, size_t fallback) -> size_t {
+    if (s.empty()) return fallback;
+    size_t used = 0;
+    long long v = -1;
+    try {
+      v = std::stoll(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != s.size() || v < 0) throw Error("--frames '" + text + "': '" + s + "' is not a frame number");
+    return static_cast<size_t>(v);
+  };
+  const size_t begin = parse(text.substr(0, colon), 0);
+  const size_t end = std::min(parse(text.substr(colon + 1), n), n);
+  if (begin >= end) throw Error("--frames '" + text + "': empty range (the sequence has " + std::to_string(n) + " frames)");
+  return {begin, end};
+}
+
+slam::PipelineConfig loadPipelineConfig(const std::string& path, const std::string& mode) {
+  slam::PipelineConfig config;
+  if (!path.empty()) {
+    ConfigReader reader = ConfigReader::fromFile(path);
+    config = slam::PipelineConfig::fromConfig(reader);
+    reader.finish();
+  }
+  if (!mode.empty()) config.mode = slam::parsePipelineMode(mode);
+  return config;
+}
+
+cv::Mat renderMaskOverlay(const cv::Mat& image, const InstanceMasks& masks) {
+  cv::Mat out = image.channels() == 3 ? image.clone() : cv::Mat();
+  if (out.empty()) cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
+  if (masks.ids.empty()) return out;
+  for (int y = 0; y < out.rows; ++y) {
+    const uint16_t* id = masks.ids.ptr<uint16_t>(y);
+    cv::Vec3b* px = out.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < out.cols; ++x) {
+      if (!id[x]) continue;
+      // A distinct tint per instance id (golden-angle hues).
+      cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar((id[x] * 47) % 180, 220, 255)), bgr;
+      cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+      const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
+      for (int k = 0; k < 3; ++k) px[x][k] = static_cast<uint8_t>(0.45 * px[x][k] + 0.55 * c[k]);
+    }
+  }
+  cv::Mat edges;
+  cv::Canny(masks.binary(), edges, 50, 150);
+  out.setTo(cv::Scalar(255, 255, 255), edges);
+  return out;
+}
+
+namespace {
+nlohmann::json statsJson(const SampleStats& s) {
+  return {{"mean_ms", s.mean}, {"median_ms", s.median}, {"max_ms", s.max}, {"count", s.count}};
+}
+
+nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p, const KittiSequence& seq,
+                           size_t first, double wall_s, const StageTimings& load) {
+  nlohmann::json keyframes = nlohmann::json::array();
+  size_t mask_removed = 0, cluster_removed = 0, labelled = 0;
+  for (const auto& k : p.keyframeReports()) {
+    mask_removed += k.dynamic.mask_removed;
+    cluster_removed += k.dynamic.cluster_removed;
+    labelled += k.labelled_dynamic;
+    keyframes.push_back({{"frame", first + k.frame},
+                         {"instances", k.instances},
+                         {"segmentation_ms", k.segmentation_ms},
+                         {"frames_waited", k.frames_waited},
+                         {"mask_removed", k.dynamic.mask_removed},
+                         {"cluster_removed", k.dynamic.cluster_removed},
+                         {"labelled_dynamic", k.labelled_dynamic},
+                         {"edges", k.lidar.edges},
+                         {"planes", k.lidar.planes},
+                         {"iterations", k.lidar.iterations},
+                         {"converged", k.lidar.converged}});
+  }
+  nlohmann::json per_frame = nlohmann::json::array();
+  size_t tracking_failures = 0;
+  for (const auto& f : p.frameReports()) {
+    tracking_failures += f.tracking_ok ? 0 : 1;
+    per_frame.push_back({{"frame", first + f.frame},
+                         {"keyframe", f.keyframe},
+                         {"tracking_ok", f.tracking_ok},
+                         {"visible_ratio", f.visible_ratio},
+                         {"inliers", f.inliers}});
+  }
+  nlohmann::json timing = p.timings().toJson();
+  timing["load"] = statsJson(load.stats("load"));
+  const double n = static_cast<double>(p.numFrames());
+  return {{"sequence", seq.directory()},
+          {"mode", o.mode},
+          {"segmenter", o.segmenter},
+          {"config", o.config},
+          {"image_variant", o.image_variant},
+          {"first_frame", first},
+          {"frames", p.numFrames()},
+          {"keyframes", p.keyframeReports().size()},
+          {"wall_time_s", wall_s},
+          {"frames_per_second", wall_s > 0 ? n / wall_s : 0.0},
+          {"mean_frame_ms", n > 0 ? 1000.0 * wall_s / n : 0.0},
+          {"timing_ms", timing},
+          {"background_timing_ms", p.backgroundTimings().toJson()},
+          {"dynamic_points", {{"mask_removed", mask_removed}, {"cluster_removed", cluster_removed}, {"labelled", labelled}}},
+          {"tracking_failures", tracking_failures},
+          {"warnings", p.warnings()},
+          {"per_keyframe", keyframes},
+          {"per_frame", per_frame}};
+}
+}  // namespace
+
+PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
+  const KittiSequence seq = KittiSequence::open(o.sequence);
+  const slam::PipelineConfig config = loadPipelineConfig(o.config, o.mode);
+  const bool visual = config.mode == slam::PipelineMode::kVisualLidar;
+  const SegmenterRegistry registry = makeSegmenterRegistry();
+  std::unique_ptr<MotionSegmenter> segmenter = registry.create(o.segmenter, parseSegmenterOptions(o.segmenter_options));
+  const bool oracle = o.segmenter == "oracle";
+  if (visual && !seq.hasImages(o.image_variant))
+    throw Error(seq.directory() + ": --mode visual-lidar needs " + o.image_variant + "/*.png");
+  if (oracle && !seq.hasLabels() && !(visual && seq.hasMovingMasks()))
+    throw Error(seq.directory() + ": --segmenter oracle needs labels/ or moving_masks_2/");
+  const auto [begin, end] = parseFrameRange(o.frames, seq.size());
+
+  FrameContent content;
+  content.labels = seq.hasLabels();
+  content.image = visual;
+  content.image_variant = o.image_variant;
+  content.moving_mask = visual && oracle && seq.hasMovingMasks();
+  const cv::Size image_size = visual ? seq.imageSize() : cv::Size();
+  slam::Pipeline pipeline(config, seq.calibration(), image_size, std::move(segmenter));
+
+  std::unique_ptr<slam::MapExporter> exporter;
+  if (!o.map_out.empty()) {
+    slam::MapExportConfig export_config;
+    export_config.view.up_axis = "z";  // the pipeline's world is the first velodyne frame
+    exporter = std::make_unique<slam::MapExporter>(o.map_out, export_config);
+    const slam::MapExporter* ex = exporter.get();
+    pipeline.setKeyframeScanSink([ex, begin = begin](size_t frame, const PointCloud& scan, const SE3& pose) {
+      ex->writeKeyframeScan(begin + frame, scan, pose);
+    });
+  }
+  int overlays = 0;
+  if (!o.overlay_dir.empty()) {
+    ensureDirectory(o.overlay_dir);
+    pipeline.setKeyframeObserver([&, begin = begin](size_t frame, const cv::Mat& image, const InstanceMasks& masks,
+                                                    const slam::DynamicFilterResult&) {
+      if (overlays >= o.max_overlays || masks.scores.empty()) return;
+      ++overlays;
+      writeImageAtomic(o.overlay_dir + "/mask_" + kitti::frameName(begin + frame) + ".png", renderMaskOverlay(image, masks));
+    });
+  }
+
+  StageTimings load;
+  Stopwatch wall;
+  Progress progress("run " + seq.name() + " [" + o.segmenter + "]", end - begin, o.progress);
+  for (size_t i = begin; i < end; ++i) {
+    Stopwatch lw;
+    Frame frame;
+    try {
+      frame = seq.load(i, content);
+    } catch (const Error& e) {
+      if (!o.skip_bad_frames) {
+        progress.done();
+        pipeline.finish();
+        if (!o.partial_path.empty()) kitti::writePoses(o.partial_path, pipeline.posesCam0());
+        throw Error(std::string(e.what()) + (o.partial_path.empty() ? "" : " (poses so far kept in " + o.partial_path + ")"));
+      }
+      spdlog::warn("frame {}: {} (predicted)", i, e.what());
+      pipeline.skipFrame(i - begin, std::string("bad frame: ") + e.what());
+      progress.tick();
+      continue;
+    }
+    load.add("load", lw.elapsedMs());
+    slam::PipelineFrame f;
+    f.index = i - begin;
+    f.scan = std::move(frame.scan);
+    f.image = std::move(frame.image);
+    f.gt_moving_mask = std::move(frame.moving_mask);
+    pipeline.process(std::move(f));
+    progress.tick();
+  }
+  pipeline.finish();
+  progress.done();
+  PipelineRunOutput out;
+  out.wall_s = wall.elapsedSeconds();
+  out.first_frame = begin;
+  out.poses_cam0 = pipeline.posesCam0();
+  out.poses_velo = pipeline.posesVelodyne();
+  out.mean_frame_ms = out.poses_cam0.empty() ? 0 : 1000.0 * out.wall_s / out.poses_cam0.size();
+  if (exporter && pipeline.fusion()) {
+    const slam::MapExportSummary s = exporter->writeMaps(*pipeline.fusion(), pipeline.removedPointsWorld());
+    spdlog::info("maps in {}: {} cleaned points, {} removed", o.map_out, s.cleaned_points, s.removed_points);
+  }
+  out.report = buildReport(o, pipeline, seq, begin, out.wall_s, load);
+  return out;
+}
+
+}  // namespace riw::app

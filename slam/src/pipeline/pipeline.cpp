@@ -1,0 +1,413 @@
+#include <riw/core/error.hpp>
+#include <riw/slam/pipeline/async_segmenter.hpp>
+#include <riw/slam/pipeline/background_worker.hpp>
+#include <riw/slam/pipeline/pipeline.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <map>
+#include <mutex>
+#include <optional>
+
+namespace riw::slam {
+
+PipelineMode parsePipelineMode(const std::string& name) {
+  if (name == "visual-lidar") return PipelineMode::kVisualLidar;
+  if (name == "lidar") return PipelineMode::kLidar;
+  throw Error("unknown mode '" + name + "' (known: visual-lidar, lidar)");
+}
+
+std::string pipelineModeName(PipelineMode mode) { return mode == PipelineMode::kLidar ? "lidar" : "visual-lidar"; }
+
+PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
+  PipelineConfig c;
+  std::string mode = pipelineModeName(c.mode);
+  root.get("mode", mode);
+  c.mode = parsePipelineMode(mode);
+  root.get("fuse_map", c.fuse_map);
+  root.get("window_refinement", c.window_refinement);
+  root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
+  root.get("oracle_full_scan", c.oracle_full_scan);
+  c.lidar = lidar::LidarOdometryConfig::fromConfig(root.section("lidar"));
+  ConfigReader visual = root.section("visual");
+  c.visual.read(visual);
+  ConfigReader keyframes = root.section("keyframes");
+  c.keyframes.read(keyframes);
+  ConfigReader dynamic = root.section("dynamic");
+  c.dynamic.read(dynamic);
+  ConfigReader fusion = root.section("fusion");
+  c.fusion.read(fusion);
+  return c;
+}
+
+namespace {
+/// Flags points whose SemanticKITTI label is a moving class; returns how many were new.
+size_t flagLabelledMoving(PointCloud& scan) {
+  if (!scan.hasLabels()) return 0;
+  if (scan.dynamic.size() != scan.size()) scan.dynamic.assign(scan.size(), 0);
+  size_t n = 0;
+  for (size_t i = 0; i < scan.size(); ++i)
+    if (isMovingClass(labelClass(scan.label[i])) && !scan.dynamic[i]) {
+      scan.dynamic[i] = 1;
+      ++n;
+    }
+  return n;
+}
+
+PointCloud transformed(const PointCloud& cloud, const SE3& T) {
+  PointCloud out = cloud;
+  const Eigen::Matrix3f R = T.rotation().cast<float>();
+  const Eigen::Vector3f t = T.translation().cast<float>();
+  for (auto& p : out.xyz) p = R * p + t;
+  return out;
+}
+
+void append(PointCloud& dst, const PointCloud& src) {
+  dst.xyz.insert(dst.xyz.end(), src.xyz.begin(), src.xyz.end());
+  dst.intensity.insert(dst.intensity.end(), src.intensity.begin(), src.intensity.end());
+  if (src.hasLabels() && dst.label.size() + src.size() == dst.xyz.size())
+    dst.label.insert(dst.label.end(), src.label.begin(), src.label.end());
+  else dst.label.clear();
+}
+}  // namespace
+
+struct Pipeline::Impl {
+  PipelineConfig config;
+  KittiCalibration calib;
+  cv::Size image_size;
+  SE3 T_cam2_velo, T_velo_cam2;
+  lidar::LidarOdometry lidar;
+  DynamicFilter dynamic;
+  std::unique_ptr<visual::DirectTracker> tracker;
+  visual::KeyframeSelector selector;
+  std::unique_ptr<AsyncSegmenter> segmenter;
+  bool oracle = false;
+
+  // Pose graph of the run: keyframe poses are absolute, other frames hang off a keyframe.
+  struct Relation {
+    size_t keyframe_frame = 0;
+    SE3 T_kf_cur;  // velodyne frame of the keyframe -> of this frame
+  };
+  std::map<size_t, SE3> keyframe_pose;  // frame -> T_world_velo (refined)
+  std::map<size_t, Relation> relation;  // frame -> relation (non-keyframes)
+  std::vector<size_t> frame_order;
+  std::map<size_t, size_t> tracker_kf_frame;  // tracker keyframe id -> frame
+  std::optional<SE3> last_pose;               // lidar mode and skip prediction
+
+  struct Pending {
+    size_t frame = 0;
+    cv::Mat image, gt_mask;
+    std::shared_ptr<PointCloud> scan;
+    bool submitted = false;
+    int waited = 0;
+  };
+  std::optional<Pending> pending;
+
+  std::unique_ptr<MapFusion> fusion;
+  std::unique_ptr<BackgroundWorker> worker;
+  std::mutex background_mutex;
+  StageTimings timings, background;
+  std::vector<FrameReport> frames;
+  std::vector<KeyframeReport> keyframes;
+  PointCloud removed_world;
+  std::function<void(size_t, const PointCloud&, const SE3&)> scan_sink;
+  KeyframeObserver observer;
+  bool finished = false;
+
+  Impl(const PipelineConfig& c, const KittiCalibration& k, cv::Size size, std::unique_ptr<MotionSegmenter> seg)
+      : config(c), calib(k), image_size(size), T_cam2_velo(k.T_cam_velo(2)), T_velo_cam2(T_cam2_velo.inverse()),
+        lidar(c.lidar), dynamic(c.dynamic, k, size), selector(c.keyframes) {
+    if (seg) {
+      oracle = seg->name() == "oracle";
+      if (seg->name() != "none") segmenter = std::make_unique<AsyncSegmenter>(std::move(seg));
+    }
+    if (config.fuse_map) fusion = std::make_unique<MapFusion>(config.fusion);
+    worker = std::make_unique<BackgroundWorker>();
+    if (config.mode == PipelineMode::kLidar && segmenter && !oracle)
+      throw Error("segmenter '" + segmenter->segmenterName() + "' needs images: use --mode visual-lidar");
+  }
+
+  SE3 poseOf(size_t frame) const {
+    const auto k = keyframe_pose.find(frame);
+    if (k != keyframe_pose.end()) return k->second;
+    const Relation& r = relation.at(frame);
+    return poseOf(r.keyframe_frame) * r.T_kf_cur;
+  }
+
+  void fuse(const PointCloud& cleaned, const SE3& T_world_velo, size_t frame, const PointCloud& raw) {
+    if (!fusion && !scan_sink) return;
+    auto cleaned_copy = std::make_shared<PointCloud>(cleaned);
+    auto raw_copy = scan_sink ? std::make_shared<PointCloud>(raw) : nullptr;
+    worker->submit([this, cleaned_copy, raw_copy, T_world_velo, frame] {
+      Stopwatch w;
+      if (fusion) {
+        fusion->insert(*cleaned_copy, T_world_velo);
+        std::lock_guard<std::mutex> lock(background_mutex);
+        background.add("fusion", w.elapsedMs());
+      }
+      if (raw_copy) scan_sink(frame, *raw_copy, T_world_velo);
+    });
+  }
+
+  // ---- lidar mode ----------------------------------------------------------------------
+  void processLidar(PipelineFrame& f) {
+    FrameReport fr;
+    fr.frame = f.index;
+    KeyframeReport kr;
+    kr.frame = f.index;
+    if (oracle) kr.labelled_dynamic = flagLabelledMoving(f.scan);
+    lidar::LidarFrameResult r;
+    {
+      ScopedStage s(timings, "lidar_odometry");
+      r = lidar.process(f.scan);
+    }
+    keyframe_pose[f.index] = r.pose;
+    frame_order.push_back(f.index);
+    fr.keyframe = r.keyframe;
+    fr.warning = r.warning;
+    if (r.keyframe) {
+      PointCloud cleaned, removed;
+      for (size_t i = 0; i < f.scan.size(); ++i) {
+        const bool dyn = i < f.scan.dynamic.size() && f.scan.dynamic[i];
+        (dyn ? removed : cleaned).push(f.scan, i);
+      }
+      append(removed_world, transformed(removed, r.pose));
+      fuse(cleaned, r.pose, f.index, f.scan);
+      kr.lidar = r;
+      keyframes.push_back(kr);
+    }
+    frames.push_back(fr);
+  }
+
+  // ---- visual-lidar mode -----------------------------------------------------------------
+  void promote(Pending& p, const SegmentationResult* seg) {
+    KeyframeReport kr;
+    kr.frame = p.frame;
+    kr.frames_waited = p.waited;
+    InstanceMasks masks;
+    if (seg) {
+      kr.segmentation_ms = seg->elapsed_ms;
+      if (!seg->error.empty()) kr.warning = "segmenter failed: " + seg->error + " (keyframe kept unmasked)";
+      else masks = seg->masks;
+      std::lock_guard<std::mutex> lock(background_mutex);
+      background.add("segmentation", seg->elapsed_ms);
+    }
+    kr.instances = masks.scores.size();
+    PointCloud& scan = *p.scan;
+    DynamicFilterResult filtered;
+    {
+      ScopedStage s(timings, "dynamic_filter");
+      filtered = dynamic.filter(scan, masks);
+      markDynamic(scan, filtered);
+      if (oracle && config.oracle_full_scan) kr.labelled_dynamic = flagLabelledMoving(scan);
+    }
+    kr.dynamic = filtered.counts;
+    // The visual estimate seeds the LiDAR scan-to-map refinement.
+    const SE3 guess = poseOf(p.frame);
+    SE3 previous = guess;  // the frame before the keyframe sets the sweep motion (deskew)
+    for (size_t i = 1; i < frame_order.size(); ++i)
+      if (frame_order[i] == p.frame) previous = poseOf(frame_order[i - 1]);
+    {
+      ScopedStage s(timings, "lidar_mapping");
+      kr.lidar = lidar.process(scan, guess, previous);
+    }
+    const SE3 T_world_velo = kr.lidar.pose;
+    if (!kr.lidar.warning.empty() && kr.warning.empty()) kr.warning = kr.lidar.warning;
+    reanchor(p.frame);
+    keyframe_pose[p.frame] = T_world_velo;
+    relation.erase(p.frame);
+    {
+      ScopedStage s(timings, "keyframe_insert");
+      const visual::Keyframe& kf =
+          tracker->setKeyframe(p.image, scan, filtered.visual_exclusion, T_world_velo * T_velo_cam2);
+      tracker_kf_frame[kf.id] = p.frame;
+    }
+    selector.keyframeInserted();
+    PointCloud cleaned, removed_points;
+    for (size_t i = 0; i < scan.size(); ++i) (scan.dynamic[i] ? removed_points : cleaned).push(scan, i);
+    append(removed_world, transformed(removed_points, T_world_velo));
+    if (observer) observer(p.frame, p.image, masks, filtered);
+    fuse(cleaned, T_world_velo, p.frame, scan);
+    keyframes.push_back(std::move(kr));
+  }
+
+  /// Frames after keyframe k that were tracked against an older keyframe are re-expressed
+  /// relative to k, so they follow k's LiDAR refinement instead of jumping.
+  void reanchor(size_t k) {
+    const auto rk = relation.find(k);
+    if (rk == relation.end()) return;
+    const size_t m = rk->second.keyframe_frame;
+    const SE3 old_k_inv = poseOf(k).inverse();
+    for (auto& [j, rel] : relation)
+      if (j > k && rel.keyframe_frame == m) rel = Relation{k, old_k_inv * poseOf(j)};
+  }
+
+  void submit(Pending& p, const cv::Mat& next_image) {
+    if (!segmenter) return;
+    SegmentationRequest req;
+    req.keyframe_id = p.frame;
+    req.image_t = p.image;
+    req.image_t1 = next_image;
+    req.gt_moving_mask = p.gt_mask;
+    req.scan = p.scan;
+    req.calib = std::make_shared<KittiCalibration>(calib);
+    segmenter->submit(std::move(req));
+    p.submitted = true;
+  }
+
+  /// Promotes the pending keyframe when its masks are ready (or must be waited for).
+  void tryPromote(bool force) {
+    if (!pending) return;
+    if (!segmenter) {
+      promote(*pending, nullptr);
+      pending.reset();
+      return;
+    }
+    if (!pending->submitted) return;
+    std::optional<SegmentationResult> res = segmenter->poll(pending->frame);
+    if (!res && (force || pending->waited >= config.max_segmentation_lag)) {
+      ScopedStage s(timings, "segmentation_wait");
+      res = segmenter->wait(pending->frame);
+    }
+    if (!res) return;
+    promote(*pending, &*res);
+    pending.reset();
+  }
+
+  void processVisual(PipelineFrame& f) {
+    if (f.image.empty()) throw Error("frame " + std::to_string(f.index) + ": visual-lidar mode needs image_2");
+    FrameReport fr;
+    fr.frame = f.index;
+    frame_order.push_back(f.index);
+    if (!tracker) {
+      // The first keyframe enters the tracker only once its masks are applied.
+      tracker = std::make_unique<visual::DirectTracker>(visual::DirectTracker::forKitti(calib, f.image.size(), config.visual));
+      keyframe_pose[f.index] = SE3();
+      pending = Pending{f.index, f.image, f.gt_moving_mask, std::make_shared<PointCloud>(std::move(f.scan))};
+      fr.keyframe = true;
+      frames.push_back(fr);
+      if (!segmenter) tryPromote(true);
+      return;
+    }
+    // Segmentation of the pending keyframe (needs this image) runs while this frame is tracked.
+    if (pending) {
+      if (!pending->submitted) submit(*pending, f.image);
+      else ++pending->waited;
+    }
+    if (!tracker->hasKeyframe()) tryPromote(true);
+    visual::TrackingResult tr;
+    SE3 T_world_cam;
+    {
+      ScopedStage s(timings, "tracking");
+      tr = tracker->track(f.image);
+      T_world_cam = tr.T_world_cur;
+    }
+    if (tr.ok && config.window_refinement && tracker->window().size() > 1) {
+      ScopedStage s(timings, "window_refinement");
+      const visual::WindowRefinement w = tracker->refineWithWindow(T_world_cam);
+      if (w.ok) T_world_cam = w.T_world_cur;
+    }
+    fr.tracking_ok = tr.ok;
+    fr.visible_ratio = tr.stats.visible_ratio;
+    fr.inliers = tr.stats.inliers;
+    if (!tr.ok) fr.warning = "visual tracking failed: constant-velocity prediction used";
+    const size_t kf_frame = tracker_kf_frame.at(tr.keyframe_id);
+    const SE3 T_world_velo = T_world_cam * T_cam2_velo;
+    relation[f.index] = Relation{kf_frame, poseOf(kf_frame).inverse() * T_world_velo};
+    const visual::KeyframeDecision decision = selector.decide(tr);
+    fr.keyframe = decision.insert && !pending;
+    frames.push_back(fr);
+    tryPromote(false);
+    if (fr.keyframe) {
+      pending = Pending{f.index, f.image, f.gt_moving_mask, std::make_shared<PointCloud>(std::move(f.scan))};
+      if (!segmenter) tryPromote(true);
+    }
+  }
+};
+
+Pipeline::Pipeline(const PipelineConfig& config, const KittiCalibration& calib, cv::Size image_size,
+                   std::unique_ptr<MotionSegmenter> segmenter)
+    : impl_(std::make_unique<Impl>(config, calib, image_size, std::move(segmenter))) {}
+
+Pipeline::~Pipeline() = default;
+
+void Pipeline::process(PipelineFrame frame) {
+  if (impl_->finished) throw Error("Pipeline::process after finish()");
+  Stopwatch total;
+  if (impl_->config.mode == PipelineMode::kLidar) impl_->processLidar(frame);
+  else impl_->processVisual(frame);
+  impl_->timings.add("frame_total", total.elapsedMs());
+}
+
+void Pipeline::skipFrame(size_t index, const std::string& reason) {
+  Impl& s = *impl_;
+  FrameReport fr;
+  fr.frame = index;
+  fr.tracking_ok = false;
+  fr.warning = reason + ": constant-velocity prediction used";
+  s.frame_order.push_back(index);
+  if (s.config.mode == PipelineMode::kLidar) {
+    s.keyframe_pose[index] = s.lidar.skipFrame(reason).pose;
+  } else if (s.frame_order.size() == 1) {
+    s.keyframe_pose[index] = SE3();
+  } else {
+    // Constant velocity from the last two frames.
+    const size_t n = s.frame_order.size();
+    const SE3 a = s.poseOf(s.frame_order[n - 2]);
+    const SE3 b = n >= 3 ? s.poseOf(s.frame_order[n - 3]) : a;
+    const SE3 T_world = a * (b.inverse() * a);
+    const size_t kf = s.tracker_kf_frame.empty() ? s.frame_order.front() : s.tracker_kf_frame.rbegin()->second;
+    s.relation[index] = Impl::Relation{kf, s.poseOf(kf).inverse() * T_world};
+  }
+  s.frames.push_back(fr);
+}
+
+void Pipeline::finish() {
+  Impl& s = *impl_;
+  if (s.finished) return;
+  if (s.pending) {
+    if (s.segmenter && !s.pending->submitted) s.submit(*s.pending, s.pending->image);
+    s.tryPromote(true);
+  }
+  s.worker->drain();
+  s.finished = true;
+}
+
+size_t Pipeline::numFrames() const { return impl_->frame_order.size(); }
+
+std::vector<SE3> Pipeline::posesVelodyne() const {
+  std::vector<SE3> poses;
+  for (size_t f : impl_->frame_order) poses.push_back(impl_->poseOf(f));
+  return poses;
+}
+
+std::vector<SE3> Pipeline::posesCam0() const {
+  const SE3 Tr = impl_->calib.T_cam0_velo, Tr_inv = Tr.inverse();
+  std::vector<SE3> poses;
+  for (const SE3& T : posesVelodyne()) poses.push_back(Tr * T * Tr_inv);
+  return poses;
+}
+
+const StageTimings& Pipeline::timings() const { return impl_->timings; }
+const StageTimings& Pipeline::backgroundTimings() const { return impl_->background; }
+const std::vector<FrameReport>& Pipeline::frameReports() const { return impl_->frames; }
+const std::vector<KeyframeReport>& Pipeline::keyframeReports() const { return impl_->keyframes; }
+
+std::vector<std::string> Pipeline::warnings() const {
+  std::vector<std::string> w;
+  for (const auto& f : impl_->frames)
+    if (!f.warning.empty()) w.push_back("frame " + std::to_string(f.frame) + ": " + f.warning);
+  for (const auto& k : impl_->keyframes)
+    if (!k.warning.empty()) w.push_back("keyframe " + std::to_string(k.frame) + ": " + k.warning);
+  return w;
+}
+
+const MapFusion* Pipeline::fusion() const { return impl_->finished ? impl_->fusion.get() : nullptr; }
+const PointCloud& Pipeline::removedPointsWorld() const { return impl_->removed_world; }
+
+void Pipeline::setKeyframeScanSink(std::function<void(size_t, const PointCloud&, const SE3&)> sink) {
+  impl_->scan_sink = std::move(sink);
+}
+void Pipeline::setKeyframeObserver(KeyframeObserver observer) { impl_->observer = std::move(observer); }
+
+}  // namespace riw::slam
