@@ -230,6 +230,8 @@ void SceneRenderer::Impl::occluded16(const Eigen::Vector3f* orgs, const Eigen::V
                                      float tfar, bool* blocked) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
+  // Shadow rays start from scattered points: COHERENT mode made Embree 3.13 (Debian) stall for
+  // minutes on some sun directions; INCOHERENT is fast.
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   alignas(64) RTCRay16 ray;
   alignas(64) int mask[16];

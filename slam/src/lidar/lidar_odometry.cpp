@@ -63,7 +63,7 @@ struct LidarOdometry::Impl {
   }
 
   /// Registration from several forward-motion hypotheses: each runs the coarse-to-fine gates
-  /// and a few fine rounds, the one with the most inliers is refined to convergence.
+  /// and two fine rounds; the one with the most inliers is refined to convergence.
   RegistrationResult registerWithoutPrior(const FeatureSet& edges, const FeatureSet& planes, const SE3& from,
                                           const DeskewModel& deskew) const {
     std::vector<double> motions = config.initial_forward_motions;

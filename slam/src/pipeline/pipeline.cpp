@@ -98,6 +98,7 @@ struct Pipeline::Impl {
     size_t frame = 0;
     cv::Mat image, gt_mask;
     std::shared_ptr<PointCloud> scan;
+    size_t tracker_id = 0;  // the keyframe's id in the tracker (visual-lidar)
     bool submitted = false;
     int waited = 0;
   };
@@ -217,12 +218,13 @@ struct Pipeline::Impl {
     keyframe_pose[p.frame] = T_world_velo;
     relation.erase(p.frame);
     {
-      ScopedStage s(timings, "keyframe_insert");
-      const visual::Keyframe& kf =
-          tracker->setKeyframe(p.image, scan, filtered.visual_exclusion, T_world_velo * T_velo_cam2);
-      tracker_kf_frame[kf.id] = p.frame;
+      // The keyframe has been tracked against since it was inserted: refresh its points without
+      // the masked ones and move it to the refined pose.
+      ScopedStage s(timings, "keyframe_refresh");
+      const SE3 T_world_cam = T_world_velo * T_velo_cam2;
+      if (masks.scores.empty()) tracker->setKeyframePose(p.tracker_id, T_world_cam);
+      else tracker->refreshKeyframe(p.tracker_id, p.image, scan, filtered.visual_exclusion, T_world_cam);
     }
-    selector.keyframeInserted();
     PointCloud cleaned, removed_points;
     for (size_t i = 0; i < scan.size(); ++i) (scan.dynamic[i] ? removed_points : cleaned).push(scan, i);
     append(removed_world, transformed(removed_points, T_world_velo));
@@ -280,13 +282,11 @@ struct Pipeline::Impl {
     fr.frame = f.index;
     frame_order.push_back(f.index);
     if (!tracker) {
-      // The first keyframe enters the tracker only once its masks are applied.
       tracker = std::make_unique<visual::DirectTracker>(visual::DirectTracker::forKitti(calib, f.image.size(), config.visual));
       keyframe_pose[f.index] = SE3();
-      pending = Pending{f.index, f.image, f.gt_moving_mask, std::make_shared<PointCloud>(std::move(f.scan))};
       fr.keyframe = true;
       frames.push_back(fr);
-      if (!segmenter) tryPromote(true);
+      insertKeyframe(f, T_velo_cam2);
       return;
     }
     // Segmentation of the pending keyframe (needs this image) runs while this frame is tracked.
@@ -294,7 +294,6 @@ struct Pipeline::Impl {
       if (!pending->submitted) submit(*pending, f.image);
       else ++pending->waited;
     }
-    if (!tracker->hasKeyframe()) tryPromote(true);
     visual::TrackingResult tr;
     SE3 T_world_cam;
     {
@@ -318,10 +317,21 @@ struct Pipeline::Impl {
     fr.keyframe = decision.insert && !pending;
     frames.push_back(fr);
     tryPromote(false);
-    if (fr.keyframe) {
-      pending = Pending{f.index, f.image, f.gt_moving_mask, std::make_shared<PointCloud>(std::move(f.scan))};
-      if (!segmenter) tryPromote(true);
+    if (fr.keyframe) insertKeyframe(f, T_world_cam);
+  }
+
+  /// A new keyframe enters the tracker at once (unmasked, at its tracked pose) so tracking goes
+  /// on against it; masks, LiDAR refinement and fusion follow in promote().
+  void insertKeyframe(PipelineFrame& f, const SE3& T_world_cam) {
+    {
+      ScopedStage s(timings, "keyframe_insert");
+      const visual::Keyframe& kf = tracker->setKeyframe(f.image, f.scan, {}, T_world_cam);
+      tracker_kf_frame[kf.id] = f.index;
+      Pending p{f.index, f.image, f.gt_moving_mask, std::make_shared<PointCloud>(std::move(f.scan))};
+      p.tracker_id = kf.id;
+      pending = std::move(p);
     }
+    if (!segmenter) tryPromote(true);
   }
 };
 

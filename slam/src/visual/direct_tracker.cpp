@@ -60,6 +60,22 @@ const Keyframe& DirectTracker::setKeyframe(const cv::Mat& image, const PointClou
   return setKeyframe(image, projectScanToDepth(scan, T_cam_lidar_, camera_, config_.depth), exclusion_mask, T_world_kf);
 }
 
+bool DirectTracker::refreshKeyframe(size_t keyframe_id, const cv::Mat& image, const PointCloud& scan,
+                                    const cv::Mat& exclusion_mask, const SE3& T_world_kf) {
+  checkImage(image);
+  for (auto& kf : window_) {
+    if (kf->id != keyframe_id) continue;
+    const ImagePyramid pyramid(image, config_.pyramid_levels);
+    const cv::Mat depth = projectScanToDepth(scan, T_cam_lidar_, camera_, config_.depth);
+    auto fresh = std::make_shared<Keyframe>(*kf);  // tracking results may still refer to the old one
+    fresh->T_world_kf = T_world_kf;
+    fresh->points = makeKeyframePoints(pyramid, camera_, selectPoints(pyramid, depth, exclusion_mask, config_.selection));
+    kf = fresh;
+    return true;
+  }
+  return false;
+}
+
 const Keyframe& DirectTracker::keyframe() const {
   if (window_.empty()) throw Error("visual: no keyframe set");
   return *window_.back();

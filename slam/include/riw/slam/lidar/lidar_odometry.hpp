@@ -38,7 +38,7 @@ struct LidarOdometryConfig {
   /// motions (m per frame along the sensor's x axis: standstill to highway speed) and keeps
   /// the result with the most inliers; along a featureless road a single start from standstill
   /// can lock onto the wrong place.
-  std::vector<double> initial_forward_motions{0.0, 1.5, 3.0};
+  std::vector<double> initial_forward_motions{0.0, 3.0};
 
   /// Fills the fields present in `reader` (sections preprocess, rings, sweep, features,
   /// registration, map, plus top-level keys); call reader.finish() afterwards.

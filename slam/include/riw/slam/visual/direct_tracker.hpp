@@ -96,6 +96,13 @@ class DirectTracker {
   /// T_world_cur_guess. On success the motion model takes the refined pose.
   WindowRefinement refineWithWindow(const SE3& T_world_cur_guess);
 
+  /// Re-selects the points of window keyframe `keyframe_id` with an exclusion mask and sets its
+  /// pose: the pipeline inserts a keyframe at once (tracking goes on against it) and refreshes it
+  /// when its moving-object masks and LiDAR refinement arrive. The motion model is untouched
+  /// (the keyframe is no longer the latest frame). Returns false when the id left the window.
+  bool refreshKeyframe(size_t keyframe_id, const cv::Mat& image, const PointCloud& scan, const cv::Mat& exclusion_mask,
+                       const SE3& T_world_kf);
+
   /// Sets a window keyframe's pose (e.g. after LiDAR refinement). Returns false when the id
   /// has left the window.
   bool setKeyframePose(size_t keyframe_id, const SE3& T_world_kf);
