@@ -1,10 +1,12 @@
 // riwslam synth: generate a synthetic KITTI-format sequence (world, LiDAR, camera, ground
 // truth, optional weather variants). Same seed and options -> the same bytes.
+#include <riw/core/atomic_file.hpp>
 #include <riw/core/config.hpp>
 #include <riw/core/error.hpp>
 #include <riw/core/timing.hpp>
 #include <riw/datasets/synth/generator.hpp>
 #include <riw/datasets/synth/sequence_writer.hpp>
+#include <riw/datasets/synth/vkitti2_export.hpp>
 #include <riw/datasets/weather/synth_weather.hpp>
 
 #include <cstdio>
@@ -16,7 +18,7 @@ namespace riw::app {
 namespace {
 
 struct SynthArgs {
-  std::string out, sequence = "00", scenario = "urban", weather, config;
+  std::string out, sequence = "00", scenario = "urban", weather, config, vkitti2_out;
   long long frames = 0;
   unsigned long long seed = 1;
   int moving = -1, parked = -1, threads = 0;
@@ -71,6 +73,7 @@ int runSynth(const SynthArgs& a, CLI::App* cli) {
   seq.camera.noise_seed = scene.seed;
   seq.lidar.noise_seed = scene.seed ^ 0x5EEDull;
 
+  if (!a.vkitti2_out.empty()) ensureDirectory(a.vkitti2_out);  // fail before the long run
   Stopwatch watch;
   const synth::Scene world = synth::generateScene(scene);
   size_t moving = 0, parked = 0;
@@ -78,11 +81,22 @@ int runSynth(const SynthArgs& a, CLI::App* cli) {
     moving += o.moving ? 1 : 0;
     parked += (!o.moving && o.instance_id != 0) ? 1 : 0;
   }
-  const size_t n = synth::writeSequence(world, seq, weather::makeWeatherHooks(wcfg, seq.camera));
+  const synth::WeatherHooks hooks = weather::makeWeatherHooks(wcfg, seq.camera);
+  const size_t n = synth::writeSequence(world, seq, hooks);
   std::printf("synth: %zu frames of '%s' (seed %llu, %zu moving, %zu parked cars%s%s) -> %s/sequences/%s in %.1f s\n", n,
               world.scenario.c_str(), static_cast<unsigned long long>(world.seed), moving, parked,
               seq.weather.empty() ? "" : ", weather: ", a.weather.c_str(), a.out.c_str(), a.sequence.c_str(),
               watch.elapsedSeconds());
+  if (!a.vkitti2_out.empty()) {  // the same frames again in the Virtual KITTI 2 layout
+    Stopwatch vk_watch;
+    synth::Vkitti2ExportOptions vk;
+    vk.out_dir = a.vkitti2_out;
+    vk.scene_name = synth::vkitti2SceneName(a.sequence);
+    vk.render = seq;
+    synth::writeVkitti2Scene(world, vk, hooks);
+    std::printf("synth: Virtual KITTI 2 layout -> %s/%s in %.1f s\n", a.vkitti2_out.c_str(), vk.scene_name.c_str(),
+                vk_watch.elapsedSeconds());
+  }
   return 0;
 }
 
@@ -107,6 +121,8 @@ Command addSynthCommand(CLI::App& root) {
   s->add_flag("--lidar-weather", args->lidar_weather, "Degrade the LiDAR in fog/rain (the first of them in --weather)");
   s->add_option("--config", args->config, "YAML config (sections scene, lidar, camera, weather)");
   s->add_option("--threads", args->threads, "Worker threads (0 = all cores; output is identical)")->check(CLI::Range(0, 256));
+  s->add_option("--vkitti2-out", args->vkitti2_out,
+                 "Also write the frames in the Virtual KITTI 2 layout (DIR/SceneXX/{clone,<weather>})");
   s->add_flag("--quiet", args->quiet, "No progress line");
   c.run = [args, s] { return runSynth(*args, s); };
   return c;

@@ -20,10 +20,12 @@ Command addSynthDatasetCommand(CLI::App& root);  // cmd_synth_dataset.cpp
 Command addRunCommand(CLI::App& root);           // cmd_run.cpp
 Command addEvalCommand(CLI::App& root);          // cmd_eval.cpp
 Command addMapEvalCommand(CLI::App& root);       // cmd_map_eval.cpp
+Command addCompareCommand(CLI::App& root);       // cmd_compare.cpp
 
 /// All subcommands, in the order `riwslam --help` lists them.
 inline std::vector<Command> addAllCommands(CLI::App& root) {
-  return {addSynthCommand(root), addSynthDatasetCommand(root), addRunCommand(root), addEvalCommand(root), addMapEvalCommand(root)};
+  return {addSynthCommand(root), addSynthDatasetCommand(root), addRunCommand(root), addEvalCommand(root), addMapEvalCommand(root),
+          addCompareCommand(root)};
 }
 
 }  // namespace riw::app

@@ -142,7 +142,7 @@ visual:
   depth: {min_depth: 2.0, max_depth: 60.0}
   selection: {cell_size: 16, points_per_cell: 3, min_gradient: 10.0}
   alignment: {loss: t, t_dof: 4.0, max_iterations: [5, 6, 7], estimate_affine: false}
-keyframes: {max_interval: 8, min_visible_ratio: 0.6}
+keyframes: {max_interval: 11, min_visible_ratio: 0.6}
 )");
   DirectTrackerConfig cfg;
   ConfigReader v = reader.section("visual");
@@ -160,7 +160,8 @@ keyframes: {max_interval: 8, min_visible_ratio: 0.6}
   EXPECT_EQ(cfg.alignment.max_iterations, (std::vector<int>{5, 6, 7}));
   EXPECT_FALSE(cfg.alignment.estimate_affine);
   EXPECT_EQ(cfg.selection.occlusion_radius, PointSelectionConfig{}.occlusion_radius);  // default kept
-  EXPECT_EQ(kcfg.max_interval, 8);
+  EXPECT_EQ(kcfg.max_interval, 11);
+  EXPECT_DOUBLE_EQ(kcfg.min_visible_ratio, 0.6);
 
   auto load = [](const std::string& yaml) {
     ConfigReader r = ConfigReader::fromString(yaml, "visual.yaml");

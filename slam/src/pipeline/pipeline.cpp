@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <deque>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -25,6 +26,7 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   root.get("mode", mode);
   c.mode = parsePipelineMode(mode);
   root.get("fuse_map", c.fuse_map);
+  root.get("fusion_min_distance", c.fusion_min_distance, 0.0, 1000.0);
   root.get("window_refinement", c.window_refinement);
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
   root.get("oracle_full_scan", c.oracle_full_scan);
@@ -93,6 +95,7 @@ struct Pipeline::Impl {
   std::vector<size_t> frame_order;
   std::map<size_t, size_t> tracker_kf_frame;  // tracker keyframe id -> frame
   std::optional<SE3> last_pose;               // lidar mode and skip prediction
+  std::optional<SE3> last_fused;              // pose of the last keyframe fused into the map
 
   struct Pending {
     size_t frame = 0;
@@ -102,7 +105,7 @@ struct Pipeline::Impl {
     bool submitted = false;
     int waited = 0;
   };
-  std::optional<Pending> pending;
+  std::deque<Pending> pending;  // keyframes waiting for their masks, oldest first
 
   std::unique_ptr<MapFusion> fusion;
   std::unique_ptr<BackgroundWorker> worker;
@@ -137,6 +140,9 @@ struct Pipeline::Impl {
 
   void fuse(const PointCloud& cleaned, const SE3& T_world_velo, size_t frame, const PointCloud& raw) {
     if (!fusion && !scan_sink) return;
+    if (last_fused && (last_fused->translation() - T_world_velo.translation()).norm() < config.fusion_min_distance)
+      return;
+    last_fused = T_world_velo;
     auto cleaned_copy = std::make_shared<PointCloud>(cleaned);
     auto raw_copy = scan_sink ? std::make_shared<PointCloud>(raw) : nullptr;
     worker->submit([this, cleaned_copy, raw_copy, T_world_velo, frame] {
@@ -257,23 +263,25 @@ struct Pipeline::Impl {
     p.submitted = true;
   }
 
-  /// Promotes the pending keyframe when its masks are ready (or must be waited for).
+  /// Promotes pending keyframes, oldest first, whose masks are ready (or must be waited for).
   void tryPromote(bool force) {
-    if (!pending) return;
-    if (!segmenter) {
-      promote(*pending, nullptr);
-      pending.reset();
-      return;
+    while (!pending.empty()) {
+      Pending& p = pending.front();
+      if (!segmenter) {
+        promote(p, nullptr);
+        pending.pop_front();
+        continue;
+      }
+      if (!p.submitted) return;
+      std::optional<SegmentationResult> res = segmenter->poll(p.frame);
+      if (!res && (force || p.waited >= config.max_segmentation_lag)) {
+        ScopedStage s(timings, "segmentation_wait");
+        res = segmenter->wait(p.frame);
+      }
+      if (!res) return;
+      promote(p, &*res);
+      pending.pop_front();
     }
-    if (!pending->submitted) return;
-    std::optional<SegmentationResult> res = segmenter->poll(pending->frame);
-    if (!res && (force || pending->waited >= config.max_segmentation_lag)) {
-      ScopedStage s(timings, "segmentation_wait");
-      res = segmenter->wait(pending->frame);
-    }
-    if (!res) return;
-    promote(*pending, &*res);
-    pending.reset();
   }
 
   void processVisual(PipelineFrame& f) {
@@ -290,9 +298,9 @@ struct Pipeline::Impl {
       return;
     }
     // Segmentation of the pending keyframe (needs this image) runs while this frame is tracked.
-    if (pending) {
-      if (!pending->submitted) submit(*pending, f.image);
-      else ++pending->waited;
+    for (Pending& p : pending) {
+      if (!p.submitted) submit(p, f.image);
+      else ++p.waited;
     }
     visual::TrackingResult tr;
     SE3 T_world_cam;
@@ -314,7 +322,7 @@ struct Pipeline::Impl {
     const SE3 T_world_velo = T_world_cam * T_cam2_velo;
     relation[f.index] = Relation{kf_frame, poseOf(kf_frame).inverse() * T_world_velo};
     const visual::KeyframeDecision decision = selector.decide(tr);
-    fr.keyframe = decision.insert && !pending;
+    fr.keyframe = decision.insert;
     frames.push_back(fr);
     tryPromote(false);
     if (fr.keyframe) insertKeyframe(f, T_world_cam);
@@ -329,7 +337,7 @@ struct Pipeline::Impl {
       tracker_kf_frame[kf.id] = f.index;
       Pending p{f.index, f.image, f.gt_moving_mask, std::make_shared<PointCloud>(std::move(f.scan))};
       p.tracker_id = kf.id;
-      pending = std::move(p);
+      pending.push_back(std::move(p));
     }
     if (!segmenter) tryPromote(true);
   }
@@ -375,10 +383,9 @@ void Pipeline::skipFrame(size_t index, const std::string& reason) {
 void Pipeline::finish() {
   Impl& s = *impl_;
   if (s.finished) return;
-  if (s.pending) {
-    if (s.segmenter && !s.pending->submitted) s.submit(*s.pending, s.pending->image);
-    s.tryPromote(true);
-  }
+  for (Impl::Pending& p : s.pending)
+    if (s.segmenter && !p.submitted) s.submit(p, p.image);
+  s.tryPromote(true);
   s.worker->drain();
   s.finished = true;
 }

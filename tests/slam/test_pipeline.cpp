@@ -1,0 +1,123 @@
+// The DV-LOAM pipeline on real KITTI frames (kitti-mini 01 highway, 07 urban): visual tracking on
+// LiDAR depth, keyframe LiDAR refinement, oracle masks from SemanticKITTI labels.
+#include <riw/datasets/kitti_io.hpp>
+#include <riw/datasets/kitti_sequence.hpp>
+#include <riw/segmentation/oracle_segmenter.hpp>
+#include <riw/slam/pipeline/pipeline.hpp>
+#include <riw/slam/trajectory_metrics.hpp>
+
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+namespace riw::slam {
+namespace {
+
+struct RunResult {
+  std::vector<SE3> poses;
+  std::vector<KeyframeReport> keyframes;
+  size_t removed_world = 0;
+  const MapFusion* fusion = nullptr;
+};
+
+RunResult runOn(const std::string& seq_name, std::unique_ptr<MotionSegmenter> segmenter,
+                PipelineMode mode = PipelineMode::kVisualLidar) {
+  const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/" + seq_name));
+  PipelineConfig config;
+  config.mode = mode;
+  Pipeline pipeline(config, seq.calibration(), seq.imageSize(), std::move(segmenter));
+  FrameContent content;
+  content.image = true;
+  for (size_t i = 0; i < seq.size(); ++i) {
+    Frame f = seq.load(i, content);
+    PipelineFrame pf;
+    pf.index = i;
+    pf.scan = std::move(f.scan);
+    pf.image = std::move(f.image);
+    pipeline.process(std::move(pf));
+  }
+  pipeline.finish();
+  RunResult r;
+  r.poses = pipeline.posesCam0();
+  r.keyframes = pipeline.keyframeReports();
+  r.removed_world = pipeline.removedPointsWorld().size();
+  return r;
+}
+
+std::vector<SE3> groundTruth(const std::string& seq_name) {
+  return kitti::readPoses(test::sharedData("kitti-mini/poses/" + seq_name + ".txt"));
+}
+
+TEST(Pipeline, VisualLidarOnRealUrbanFramesStaysWithinAFewMillimetresPerFrame) {
+  RIW_REQUIRE_SHARED_DATA();
+  const RunResult r = runOn("07", nullptr);
+  ASSERT_EQ(r.poses.size(), 10u);
+  const RpeResult rpe = relativePoseErrorFrames(groundTruth("07"), r.poses);
+  // Measured 4.8 mm (KISS-ICP: 27 mm on the same frames); the bound leaves room for noise.
+  EXPECT_LT(rpe.trans_rmse_m, 0.010);
+  EXPECT_LT(rpe.rot_rmse_deg, 0.05);
+  EXPECT_GE(r.keyframes.size(), 2u);
+  EXPECT_EQ(r.removed_world, 0u);  // no segmenter: nothing is removed
+}
+
+TEST(Pipeline, OracleMasksRemoveMovingCarsOnTheHighwayWithoutHurtingTracking) {
+  RIW_REQUIRE_SHARED_DATA();
+  const RunResult none = runOn("01", nullptr);
+  const RunResult oracle = runOn("01", std::make_unique<OracleSegmenter>());
+  const std::vector<SE3> gt = groundTruth("01");
+  const RpeResult rpe_none = relativePoseErrorFrames(gt, none.poses);
+  const RpeResult rpe_oracle = relativePoseErrorFrames(gt, oracle.poses);
+  // Measured 2.2 cm for both (KISS-ICP: 6.7 cm).
+  EXPECT_LT(rpe_none.trans_rmse_m, 0.04);
+  EXPECT_LT(rpe_oracle.trans_rmse_m, 0.04);
+  size_t masked = 0, instances = 0;
+  for (const auto& k : oracle.keyframes) {
+    masked += k.dynamic.mask_removed;
+    instances += k.instances;
+  }
+  // 01 has 3,152 moving-car points over its 10 frames, about a third of them in the camera's view.
+  EXPECT_GT(masked, 300u);
+  EXPECT_GT(instances, 0u);
+  EXPECT_EQ(oracle.removed_world, masked + [&] {
+    size_t c = 0;
+    for (const auto& k : oracle.keyframes) c += k.dynamic.cluster_removed;
+    return c;
+  }());
+}
+
+TEST(Pipeline, LidarModeRunsLidarOdometryOnEveryFrame) {
+  RIW_REQUIRE_SHARED_DATA();
+  const RunResult r = runOn("07", nullptr, PipelineMode::kLidar);
+  ASSERT_EQ(r.poses.size(), 10u);
+  EXPECT_LT(relativePoseErrorFrames(groundTruth("07"), r.poses).trans_rmse_m, 0.027);
+}
+
+TEST(Pipeline, ConfigSectionsAndUnknownKeys) {
+  ConfigReader reader = ConfigReader::fromString(R"(
+mode: lidar
+max_segmentation_lag: 4
+keyframes: {max_interval: 3}
+fusion: {resolution: 0.3}
+)",
+                                                 "pipeline.yaml");
+  const PipelineConfig c = PipelineConfig::fromConfig(reader);
+  reader.finish();
+  EXPECT_EQ(c.mode, PipelineMode::kLidar);
+  EXPECT_EQ(c.max_segmentation_lag, 4);
+  EXPECT_EQ(c.keyframes.max_interval, 3);
+  EXPECT_DOUBLE_EQ(c.fusion.resolution, 0.3);
+  ConfigReader bad = ConfigReader::fromString("keyframes: {max_intervall: 3}\n", "pipeline.yaml");
+  PipelineConfig::fromConfig(bad);
+  try {
+    bad.finish();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pipeline.yaml:1: unknown key 'keyframes.max_intervall'"), std::string::npos)
+        << e.what();
+  }
+  ConfigReader mode = ConfigReader::fromString("mode: stereo\n", "m.yaml");
+  EXPECT_THROW(PipelineConfig::fromConfig(mode), Error);
+}
+
+}  // namespace
+}  // namespace riw::slam
