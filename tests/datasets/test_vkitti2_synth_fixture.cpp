@@ -195,10 +195,15 @@ TEST(Vkitti2SynthFixture, PosesAndCameraMatchTheScene) {
       // KITTI object frame: y points down (cars stand upright on the road).
       EXPECT_GT(-pose.worldPose().rotation().col(1).z(), 0.95);
       // The box centre (half a height above the origin, y down) projects into its 2D box,
-      // widened by a quarter of the box for occlusion.
+      // widened by a quarter of the box for occlusion, unless the car is cut by the image border.
       const vkitti2::BBox& b = vk.boxes(i).at(track);
       const auto uv = k.project(pose.camera_position - Eigen::Vector3d(0, pose.height / 2, 0));
-      if (b.number_pixels < 300 || !uv) continue;
+      if (!uv || !k.inImage(*uv)) {
+        EXPECT_GT(b.truncation_ratio, 0.0) << "frame " << i << " track " << track;
+      }
+      EXPECT_GE(b.truncation_ratio, 0.0);
+      EXPECT_LE(b.truncation_ratio, 1.0);
+      if (b.number_pixels < 300 || !uv || b.truncation_ratio > 0) continue;
       const double mx = 0.25 * (b.right - b.left), my = 0.25 * (b.bottom - b.top);
       EXPECT_GE(uv->x(), b.left - mx) << "frame " << i << " track " << track;
       EXPECT_LE(uv->x(), b.right + mx) << "frame " << i << " track " << track;
@@ -222,6 +227,23 @@ TEST(Vkitti2SynthFixture, FogVariationSharesGroundTruthButNotRgb) {
     cv::absdiff(clone.loadRgb(i), fog.loadRgb(i), diff);
     EXPECT_GT(cv::mean(diff)[0] + cv::mean(diff)[1] + cv::mean(diff)[2], 3.0) << "fog looks like clear, frame " << i;
   }
+}
+
+TEST(Vkitti2SynthExport, TruncationOfAProjectedBox) {
+  Mesh m;  // a 2 x 2 x 2 m cube centred on its origin
+  m.half_extent = {1, 1, 1};
+  PinholeCamera cam;
+  cam.fx = cam.fy = 100;
+  cam.cx = 49.5;
+  cam.cy = 49.5;
+  cam.width = cam.height = 100;
+  // 10 m ahead, centred: corners project to 50 +- 100/9 and 50 +- 100/11 -> fully inside.
+  EXPECT_DOUBLE_EQ(truncationRatio(m, SE3(Eigen::Matrix3d::Identity(), {0, 0, 10}), cam), 0.0);
+  // 5 m to the left: u spans 49.5 - 600/9 (near face, x = -6) .. 49.5 - 400/11 (far face,
+  // x = -4); the part right of the border u = -0.5 is (150/11) / (3000/99) = 0.45 of it.
+  EXPECT_NEAR(truncationRatio(m, SE3(Eigen::Matrix3d::Identity(), {-5, 0, 10}), cam), 0.55, 1e-9);
+  EXPECT_DOUBLE_EQ(truncationRatio(m, SE3(Eigen::Matrix3d::Identity(), {0, 0, -10}), cam), 1.0);
+  EXPECT_GE(truncationRatio(m, SE3(Eigen::Matrix3d::Identity(), {0, 0, 0.5}), cam), 0.5);
 }
 
 TEST(Vkitti2SynthExport, NamesAndObjectFrame) {

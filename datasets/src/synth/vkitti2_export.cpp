@@ -125,6 +125,32 @@ std::string colourName(const Eigen::Vector3f& rgb) {
 
 }  // namespace
 
+double truncationRatio(const Mesh& mesh, const SE3& T_cam_object, const PinholeCamera& camera) {
+  // The 2D box of the projected 3D box corners (those in front of the camera) against the image.
+  double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
+  int behind = 0;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3f s((c & 1) ? 1.f : -1.f, (c & 2) ? 1.f : -1.f, (c & 4) ? 1.f : -1.f);
+    const Eigen::Vector3d p = T_cam_object * (mesh.center + mesh.half_extent.cwiseProduct(s)).cast<double>();
+    const auto uv = camera.project(p, 0.1);
+    if (!uv) {
+      ++behind;
+      continue;
+    }
+    u0 = std::min(u0, uv->x());
+    v0 = std::min(v0, uv->y());
+    u1 = std::max(u1, uv->x());
+    v1 = std::max(v1, uv->y());
+  }
+  if (behind == 8) return 1.0;
+  const double area = std::max(u1 - u0, 1e-9) * std::max(v1 - v0, 1e-9);
+  const double iu = std::max(0.0, std::min(u1, camera.width - 0.5) - std::max(u0, -0.5));
+  const double iv = std::max(0.0, std::min(v1, camera.height - 0.5) - std::max(v0, -0.5));
+  const double inside = std::min(1.0, iu * iv / area);
+  // Corners behind the camera: the box reaches past the image, at least half of it is cut.
+  return behind > 0 ? std::max(0.5, 1.0 - inside) : 1.0 - inside;
+}
+
 vkitti2::WriterFrame vkitti2Frame(const Scene& scene, size_t frame, const CameraFrame& render, const PinholeCamera& camera,
                                   const Vkitti2TrackMap& tracks, const vkitti2::MotionConfig& motion) {
   vkitti2::WriterFrame f;
@@ -144,6 +170,7 @@ vkitti2::WriterFrame vkitti2Frame(const Scene& scene, size_t frame, const Camera
     w.width = size.y();
     w.height = size.z();
     w.is_moving = movesAt(scene, o, frame, motion);
+    w.truncation_ratio = truncationRatio(scene.meshes[o.mesh], f.T_cam_world * o.poseAt(t), camera);
     f.objects.push_back(w);
   }
   return f;

@@ -17,7 +17,8 @@
 //                                    is KITTI's rotation_y; the world frame is the scene's (z up)
 //   extrinsic.txt / intrinsic.txt    T_cam_world and fx, fy, cx, cy of the render (scaled at a
 //                                    reduced image size exactly as the renderer does)
-//   bbox.txt                         tight boxes and pixel counts from the id image; isMoving
+//   bbox.txt                         tight boxes and pixel counts from the id image,
+//                                    truncation_ratio from the projected 3D box; isMoving
 //                                    from the scene's own trajectories (pose change t -> t+1
 //                                    under vkitti2::MotionConfig, t-1 -> t at the last frame)
 // The variations share all ground truth; only rgb differs (rendered by WeatherHooks).
@@ -81,6 +82,10 @@ vkitti2::WriterFrame vkitti2Frame(const Scene& scene, size_t frame, const Camera
 
 /// Intrinsics of a camera render (CameraRenderOptions: camera index, reduced size scaling).
 PinholeCamera renderIntrinsics(const Scene& scene, const CameraRenderOptions& options);
+
+/// Fraction of a car's projected 3D box (mesh bounds) outside the image, in [0, 1] (at least
+/// 0.5 when part of the box is behind the camera; 1 when all of it is).
+double truncationRatio(const Mesh& mesh, const SE3& T_cam_object, const PinholeCamera& camera);
 
 /// info.txt rows: label "Car", model from the mesh name, colour from the tint.
 std::vector<vkitti2::ObjectInfo> vkitti2Info(const Scene& scene, const Vkitti2TrackMap& tracks);
