@@ -14,7 +14,9 @@
 // and are built with the ESTIMATED poses. The ground truth is therefore the labelled scans of the
 // keyframes fused into the map (named by maps/pcd/NNNNNN.pcd) transformed with the same run's estimated
 // velodyne poses, so SA / DA measure the cleaning, not the drift. Both map_cleaned.pcd (after
-// the OctoMap step) and map_accumulated.pcd (before it: mask + cluster removal only) are scored.
+// the OctoMap step) and map_accumulated.pcd (before it: mask + cluster removal only) are scored,
+// and map_cleaned.pcd once more against only the ground-truth points inside camera 2's image
+// (the image segmenter's view: the LiDAR sees 360 degrees, the camera about 90).
 //
 // Output layout (every file written atomically):
 //   OUT/<segmenter>/poses.txt               KITTI poses (T_world_cam0), one per processed frame
@@ -89,6 +91,7 @@ struct SegmenterRun {
   PipelineRunOutput run;
   std::vector<size_t> fused_frames;  // the frames whose scans are in the map
   std::optional<MapScore> cleaned, accumulated;
+  std::optional<MapScore> cleaned_view;  // map_cleaned.pcd, ground truth inside camera 2's view
 };
 
 /// Segmenter names become directory names: each must be known, unique and path-safe.
@@ -138,29 +141,44 @@ std::vector<size_t> fusedFrames(const std::string& map_dir, const PipelineRunOut
   return frames;
 }
 
+/// The points of a scan that project into camera 2's image (what an image segmenter sees).
+PointCloud inCameraView(const PointCloud& scan, const KittiCalibration& calib, const cv::Size& image) {
+  PointCloud out;
+  for (size_t i = 0; i < scan.size(); ++i) {
+    const auto uv = calib.projectVelodyne(2, scan.xyz[i].cast<double>());
+    if (uv && uv->x() >= 0 && uv->y() >= 0 && uv->x() < image.width && uv->y() < image.height) out.push(scan, i);
+  }
+  return out;
+}
+
 /// The labelled scans of the fused keyframes at the run's estimated velodyne poses (world =
-/// first processed velodyne frame, the maps' frame).
+/// first processed velodyne frame, the maps' frame); with a non-empty `camera_view`, only the
+/// points inside camera 2's image of that size.
 slam::GroundTruthMap groundTruthAtEstimate(const KittiSequence& seq, const PipelineRunOutput& run,
-                                           const std::vector<size_t>& frames, const slam::MapEvalConfig& config) {
+                                           const std::vector<size_t>& frames, const slam::MapEvalConfig& config,
+                                           const cv::Size& camera_view) {
   slam::GroundTruthMap gt(config);
   FrameContent what;
   what.labels = true;
   for (const size_t frame : frames) {
     if (frame < run.first_frame || frame - run.first_frame >= run.poses_velo.size()) continue;
-    gt.addScan(seq.load(frame, what).scan, run.poses_velo[frame - run.first_frame]);
+    const PointCloud scan = seq.load(frame, what).scan;
+    const SE3& pose = run.poses_velo[frame - run.first_frame];
+    gt.addScan(camera_view.empty() ? scan : inCameraView(scan, seq.calibration(), camera_view), pose);
   }
   return gt;
 }
 
 std::optional<MapScore> scoreMapFile(const std::string& path, const KittiSequence& seq, const PipelineRunOutput& run,
-                                     const std::vector<size_t>& frames, const CompareOptions& o) {
+                                     const std::vector<size_t>& frames, const CompareOptions& o,
+                                     const cv::Size& camera_view = {}) {
   if (!std::filesystem::is_regular_file(path)) return std::nullopt;
   auto [cloud, voxel] = readMap(path);
   slam::MapEvalConfig config;
   config.tolerance = o.map_tolerance;
   config.max_range = o.map_max_range;
   config.voxel = voxel;  // the map's own grid, as map-eval's default
-  const slam::GroundTruthMap gt = groundTruthAtEstimate(seq, run, frames, config);
+  const slam::GroundTruthMap gt = groundTruthAtEstimate(seq, run, frames, config, camera_view);
   MapScore m;
   m.file = path;
   m.voxel = voxel;
@@ -201,6 +219,8 @@ SegmenterRun runOne(const CompareOptions& o, const KittiSequence& seq, const std
     r.fused_frames = fusedFrames(p.map_out, r.run);
     r.cleaned = scoreMapFile(slam::MapLayout::cleanedPcd(p.map_out), seq, r.run, r.fused_frames, o);
     r.accumulated = scoreMapFile(slam::MapLayout::accumulatedPcd(p.map_out), seq, r.run, r.fused_frames, o);
+    if (o.mode == "visual-lidar")
+      r.cleaned_view = scoreMapFile(slam::MapLayout::cleanedPcd(p.map_out), seq, r.run, r.fused_frames, o, seq.imageSize());
   }
   spdlog::info("compare: {}: {} frames, {:.1f} ms/frame", name, r.run.poses_cam0.size(), r.run.mean_frame_ms);
   return r;
@@ -288,7 +308,8 @@ std::string formatTable(const CompareOptions& o, const KittiSequence& seq, const
   if (seq.hasLabels())
     out += "maps: SA/DA/AA of map_cleaned.pcd vs the labelled scans of the fused keyframes at each run's estimated poses "
            "(tolerance " + fixed(o.map_tolerance, 3) + " m or the map's voxel); *acc = map_accumulated.pcd, "
-           "before the OctoMap step\n";
+           "before the OctoMap step; *cam = map_cleaned.pcd vs the ground-truth points inside camera 2's image (what the "
+           "image segmenter sees)\n";
   else
     out += "maps: the sequence has no labels/: SA/DA skipped\n";
 
@@ -308,6 +329,8 @@ std::string formatTable(const CompareOptions& o, const KittiSequence& seq, const
     cols.push_back({"AA[%]", 2, [&runs](size_t i) { return pct(runs[i].cleaned, &slam::MapScores::aa); }});
     cols.push_back({"SAacc[%]", 2, [&runs](size_t i) { return pct(runs[i].accumulated, &slam::MapScores::sa); }});
     cols.push_back({"DAacc[%]", 2, [&runs](size_t i) { return pct(runs[i].accumulated, &slam::MapScores::da); }});
+    cols.push_back({"SAcam[%]", 2, [&runs](size_t i) { return pct(runs[i].cleaned_view, &slam::MapScores::sa); }});
+    cols.push_back({"DAcam[%]", 2, [&runs](size_t i) { return pct(runs[i].cleaned_view, &slam::MapScores::da); }});
   }
   cols.push_back({"ms/frame", 1, [&runs](size_t i) { return runs[i].run.mean_frame_ms; }});
   cols.push_back({"keyframes", 0, [&runs](size_t i) { return runs[i].run.report.value("keyframes", kNaN); }});
@@ -349,9 +372,11 @@ nlohmann::ordered_json mapJson(const std::optional<MapScore>& m) {
 ///                                                                    // (absent without ground truth)
 ///       "SA", "DA", "AA": num (percent, map_cleaned.pcd; null without labels),
 ///       "SA_accumulated", "DA_accumulated", "AA_accumulated": num (map_accumulated.pcd),
+///       "SA_camera_view", "DA_camera_view": num (map_cleaned.pcd vs the ground-truth points
+///                       inside camera 2's image; visual-lidar mode only, else null),
 ///       "map_frames": [int] (the fused keyframes: the scans in the map and in its ground truth),
 ///       "map_cleaned": {file, voxel_m, map_points, gt_static, gt_dynamic, static_kept,
-///                       dynamic_removed, SA, DA, AA, HA} | null, "map_accumulated": same,
+///                       dynamic_removed, SA, DA, AA, HA} | null, "map_accumulated", "map_cleaned_camera_view": same,
 ///       "mean_frame_ms": num, "wall_time_s": num, "keyframes": int,
 ///       "stage_mean_ms": {STAGE: num}   // foreground stages, and "bg:STAGE" for background ones
 ///       "dynamic_points": {mask_removed, cluster_removed, labelled}
@@ -397,9 +422,12 @@ nlohmann::ordered_json compareJson(const CompareOptions& o, const KittiSequence&
     s["SA_accumulated"] = score(r.accumulated, &slam::MapScores::sa);
     s["DA_accumulated"] = score(r.accumulated, &slam::MapScores::da);
     s["AA_accumulated"] = score(r.accumulated, &slam::MapScores::aa);
+    s["SA_camera_view"] = score(r.cleaned_view, &slam::MapScores::sa);
+    s["DA_camera_view"] = score(r.cleaned_view, &slam::MapScores::da);
     s["map_frames"] = r.fused_frames;
     s["map_cleaned"] = mapJson(r.cleaned);
     s["map_accumulated"] = mapJson(r.accumulated);
+    s["map_cleaned_camera_view"] = mapJson(r.cleaned_view);
     s["mean_frame_ms"] = r.run.mean_frame_ms;
     s["wall_time_s"] = r.run.wall_s;
     s["keyframes"] = r.run.report.value("keyframes", 0);

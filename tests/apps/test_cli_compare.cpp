@@ -70,8 +70,8 @@ TEST_F(CliCompare, TableListsBothSegmentersWithNumericMetrics) {
   const nlohmann::json j = nlohmann::json::parse(test::readFile(out() + "/compare.json"));
   for (const std::string name : {"none", "oracle"}) {
     const std::vector<std::string> row = tableRow(compare_.out, name);
-    // segmenter, 6 trajectory columns, SA DA AA SAacc DAacc, ms/frame, keyframes
-    ASSERT_EQ(row.size(), 14u) << compare_.out;
+    // segmenter, 6 trajectory columns, SA DA AA SAacc DAacc SAcam DAcam, ms/frame, keyframes
+    ASSERT_EQ(row.size(), 16u) << compare_.out;
     for (size_t i = 1; i < row.size(); ++i) EXPECT_NO_THROW(number(row[i])) << name << " column " << i << ": " << row[i];
     // The table shows the JSON's numbers.
     const nlohmann::json& s = j.at("segmenters").at(name);
@@ -91,7 +91,7 @@ TEST_F(CliCompare, JsonHasMetricsPerSegmenterAndOracleRemovesMoreDynamicPoints) 
   for (const std::string name : {"none", "oracle"}) {
     const nlohmann::json& s = j.at("segmenters").at(name);
     for (const char* key : {"t_err_percent", "r_err_deg_per_100m", "rpe_frame_trans_rmse_m", "rpe_delta_trans_rmse_m",
-                            "ate_rmse_m", "SA", "DA", "AA", "SA_accumulated", "DA_accumulated", "mean_frame_ms"})
+                            "ate_rmse_m", "SA", "DA", "AA", "SA_accumulated", "DA_accumulated", "SA_camera_view", "DA_camera_view", "mean_frame_ms"})
       EXPECT_TRUE(s.at(key).is_number()) << name << "." << key;
     EXPECT_GT(s.at("stage_mean_ms").size(), 2u);
     EXPECT_FALSE(s.at("map_frames").empty());
@@ -111,6 +111,11 @@ TEST_F(CliCompare, JsonHasMetricsPerSegmenterAndOracleRemovesMoreDynamicPoints) 
   EXPECT_GT(oracle["dynamic_points"]["mask_removed"].get<int>(), 0);
   EXPECT_GT(oracle["DA"].get<double>(), none["DA"].get<double>() + 10.0);
   EXPECT_GT(oracle["SA"].get<double>(), 95.0);
+  // The camera sees a part of the scan: fewer ground-truth points, and the oracle masks remove
+  // more of the moving points there than over the whole 360 degree scan.
+  EXPECT_LT(oracle["map_cleaned_camera_view"]["gt_dynamic"].get<size_t>(), oracle["map_cleaned"]["gt_dynamic"].get<size_t>());
+  EXPECT_GT(oracle["DA_camera_view"].get<double>(), oracle["DA"].get<double>());
+  EXPECT_GT(oracle["DA_camera_view"].get<double>(), none["DA_camera_view"].get<double>());
 }
 
 TEST_F(CliCompare, WritesTheLayout) {
