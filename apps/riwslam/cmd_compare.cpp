@@ -2,7 +2,7 @@
 //
 //   riwslam compare --sequence DIR/sequences/XX [--gt POSES] [--segmenters none,oracle,...]
 //                   [--out DIR] [--mode visual-lidar|lidar] [--config FILE] [--frames A:B]
-//                   [--image-variant image_2] [--segmenter-option KEY=VALUE ...]
+//                   [--image-variant image_2] [--segmenter-option [NAME:]KEY=VALUE ...]
 //                   [--lengths 100,200,...] [--rpe-delta 100] [--no-progress]
 //
 // Per segmenter: trajectory metrics of `riwslam eval` (KITTI t_err / r_err, RPE, ATE; against
@@ -41,6 +41,7 @@
 #include <riw/slam/map/point_file_io.hpp>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -186,6 +187,32 @@ std::optional<MapScore> scoreMapFile(const std::string& path, const KittiSequenc
   return m;
 }
 
+/// The --segmenter-option items for one segmenter: "NAME:KEY=VALUE" goes to NAME only (as
+/// KEY=VALUE), "KEY=VALUE" to every segmenter. Malformed items are rejected by
+/// parseSegmenterOptions, which checkOptions() runs before any pipeline.
+std::vector<std::string> optionsFor(const std::string& segmenter, const std::vector<std::string>& items) {
+  std::vector<std::string> out;
+  for (const std::string& item : items) {
+    const auto colon = item.find(':');
+    if (colon != std::string::npos && colon < item.find('=')) {
+      if (item.compare(0, colon, segmenter) == 0 && colon == segmenter.size()) out.push_back(item.substr(colon + 1));
+    } else {
+      out.push_back(item);
+    }
+  }
+  return out;
+}
+
+void checkOptions(const std::vector<std::string>& segmenters, const std::vector<std::string>& items) {
+  for (const std::string& s : segmenters) parseSegmenterOptions(optionsFor(s, items));
+  for (const std::string& item : items) {
+    const auto colon = item.find(':');
+    if (colon != std::string::npos && colon < item.find('=') &&
+        std::find(segmenters.begin(), segmenters.end(), item.substr(0, colon)) == segmenters.end())
+      throw Error("--segmenter-option '" + item + "': '" + item.substr(0, colon) + "' is not in --segmenters");
+  }
+}
+
 void copyFileAtomic(const std::string& from, const std::string& to) {
   std::ifstream in(from, std::ios::binary);
   if (!in) throwFileError(from, 0, "cannot read");
@@ -202,7 +229,7 @@ SegmenterRun runOne(const CompareOptions& o, const KittiSequence& seq, const std
   p.sequence = o.sequence;
   p.mode = o.mode;
   p.segmenter = name;
-  p.segmenter_options = o.segmenter_options;
+  p.segmenter_options = optionsFor(name, o.segmenter_options);
   p.config = o.config;
   p.frames = o.frames;
   p.image_variant = o.image_variant;
@@ -468,6 +495,7 @@ void writeTrajectoryPlot(const std::string& path, const std::vector<SegmenterRun
 
 int runCompare(const CompareOptions& o) {
   checkSegmenters(o.segmenters);
+  checkOptions(o.segmenters, o.segmenter_options);
   const KittiSequence seq = KittiSequence::open(o.sequence, o.gt);
   const auto [begin, end] = parseFrameRange(o.frames, seq.size());
   if (seq.groundTruth().empty())
@@ -552,7 +580,7 @@ Command addCompareCommand(CLI::App& root) {
   c.cli->add_option("--frames", o->frames, "frame range A:B (frames A..B-1; A: or :B open-ended)");
   c.cli->add_option("--image-variant", o->image_variant, "image folder to track on (e.g. image_2_fog)")
       ->capture_default_str();
-  c.cli->add_option("--segmenter-option", o->segmenter_options, "KEY=VALUE passed to every segmenter (e.g. model=net.pt)");
+  c.cli->add_option("--segmenter-option", o->segmenter_options, "KEY=VALUE for every segmenter, or NAME:KEY=VALUE for segmenter NAME only (e.g. torchscript:model=net.pt)");
   c.cli->add_option("--lengths", o->lengths_m,
                     "segment lengths of the KITTI metric, metres, comma separated (shorter ones suit short sequences)")
       ->delimiter(',')

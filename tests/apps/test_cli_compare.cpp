@@ -23,7 +23,7 @@ class CliCompare : public ::testing::Test {
     synth_ = runCli("synth --out " + tmp_->path() + "/data --frames 12 --seed 3 --scenario jam --quiet");
     if (synth_.exit_code != 0) return;
     compare_ = runCli("compare --sequence " + sequence() + " --segmenters none,oracle --out " + out() +
-                      " --lengths 0.5,1 --rpe-delta 1 --no-progress");
+                      " --lengths 0.5,1 --rpe-delta 1 --segmenter-option oracle:splat_radius=6 --no-progress");
   }
   static void TearDownTestSuite() { tmp_.reset(); }
   void SetUp() override {
@@ -179,6 +179,19 @@ TEST(CliCompareErrors, UnknownSegmenterIsAnErrorBeforeAnyRun) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown segmenter 'bogus' (known: none, oracle"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(o));
+}
+
+TEST(CliCompareErrors, MalformedOrMisaddressedSegmenterOptionIsAnError) {
+  TempDir tmp;
+  auto r = runCli("compare --sequence " + tmp.path() + " --segmenters none,oracle --segmenter-option oracle:splat_radius"
+                  " --out " + tmp.path() + "/out --no-progress");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("expects KEY=VALUE, got 'splat_radius'"), std::string::npos) << r.err;
+  r = runCli("compare --sequence " + tmp.path() + " --segmenters none --segmenter-option oracle:splat_radius=3 --out " +
+             tmp.path() + "/out --no-progress");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("'oracle' is not in --segmenters"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp.path() + "/out"));
 }
 
 TEST(CliCompareErrors, MissingSequenceNamesIt) {

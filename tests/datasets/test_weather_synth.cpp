@@ -147,6 +147,7 @@ TEST(WeatherSynth, VariantsAreSeededAndChangeOnlyAppearance) {
   };
   const auto [clear_mean, clear_sd] = stats(clear.bgr);
   WeatherConfig rerender, fast;
+  rerender.rerender = true;
   fast.rerender = false;
   for (Weather w : {Weather::kFog, Weather::kRain, Weather::kOvercast, Weather::kSunset, Weather::kMorning}) {
     const WeatherConfig& cfg = rerender;

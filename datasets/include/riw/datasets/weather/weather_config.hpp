@@ -123,8 +123,9 @@ struct LidarWeatherConfig {
 struct WeatherConfig {
   /// Rain, sunset, morning, overcast: true -> re-render with the variant's light (cast
   /// shadows from the new sun, exact shading); false -> relightApproximate on the clear render
-  /// (about 20x faster, no new cast shadows).
-  bool rerender = true;
+  /// (about 20x faster, no new cast shadows). Default false: it keeps every extra variant within
+  /// the 0.1 s/frame budget (a re-render costs about one clear render, ~0.15-0.3 s).
+  bool rerender = false;
   FogConfig fog;
   RainConfig rain;
   IlluminationConfig sunset = IlluminationConfig::sunsetDefaults();

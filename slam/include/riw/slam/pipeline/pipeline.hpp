@@ -41,7 +41,7 @@ struct PipelineConfig {
   DynamicFilterConfig dynamic;               // section "dynamic"
   MapFusionConfig fusion;                    // section "fusion"
   bool fuse_map = true;            // OctoMap fusion of keyframes
-  double fusion_min_distance = 4.0;  // m; a keyframe is fused when this far from the last fused one
+  double fusion_min_distance = 6.0;  // m; a keyframe is fused when this far from the last fused one
                                      // (fusion costs ~150 ms a scan: it must keep up on 2 cores)
   bool window_refinement = true;   // sliding-window photometric refinement of every frame
   int max_segmentation_lag = 2;    // frames a keyframe may wait for its masks before tracking waits
