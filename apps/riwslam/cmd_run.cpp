@@ -56,28 +56,9 @@ struct FrameRange {
 };
 
 /// "A:B" (frames A..B-1), "A:" (A to the end), ":B", or "" (all).
-FrameRange parseFrameRange(const std::string& text, size_t num_frames) {
-  FrameRange r{0, num_frames};
-  if (text.empty()) return r;
-  const auto colon = text.find(':');
-  if (colon == std::string::npos) throw Error("--frames '" + text + "': expected A:B");
-  auto parse = [&](const std::string& s, size_t fallback) -> size_t {
-    if (s.empty()) return fallback;
-    size_t used = 0;
-    long long v = -1;
-    try {
-      v = std::stoll(s, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != s.size() || v < 0) throw Error("--frames '" + text + "': '" + s + "' is not a frame number");
-    return static_cast<size_t>(v);
-  };
-  r.begin = parse(text.substr(0, colon), 0);
-  r.end = std::min(parse(text.substr(colon + 1), num_frames), num_frames);
-  if (r.begin >= r.end)
-    throw Error("--frames '" + text + "': empty range (the sequence has " + std::to_string(num_frames) + " frames)");
-  return r;
+FrameRange frameRange(const std::string& text, size_t num_frames) {
+  const auto [begin, end] = parseFrameRange(text, num_frames);
+  return FrameRange{begin, end};
 }
 
 /// POSES.txt -> POSES.report.json (any extension replaced; none -> appended).
@@ -169,7 +150,7 @@ int runLidar(const RunOptions& o) {
   const bool oracle = o.segmenter == "oracle";
   if (oracle && !seq.hasLabels())
     throw Error(seq.directory() + ": --segmenter oracle needs SemanticKITTI labels (labels/*.label)");
-  const FrameRange range = parseFrameRange(o.frames, seq.size());
+  const FrameRange range = frameRange(o.frames, seq.size());
   slam::lidar::LidarOdometry odometry(loadLidarConfig(o.config));
 
   FrameContent content;
