@@ -123,9 +123,9 @@ struct LidarWeatherConfig {
 struct WeatherConfig {
   /// Rain, sunset, morning, overcast: true -> re-render with the variant's light (cast
   /// shadows from the new sun, exact shading); false -> relightApproximate on the clear render
-  /// (about 20x faster, no new cast shadows). Default false: it keeps every extra variant within
-  /// the 0.1 s/frame budget (a re-render costs about one clear render, ~0.15-0.3 s).
-  bool rerender = false;
+  /// (about 4x faster, no new cast shadows). A re-render costs about one clear render (~65 ms
+  /// on 2 idle cores), which keeps each variant within the 0.1 s/frame budget.
+  bool rerender = true;
   FogConfig fog;
   RainConfig rain;
   IlluminationConfig sunset = IlluminationConfig::sunsetDefaults();
