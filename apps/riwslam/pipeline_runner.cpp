@@ -70,10 +70,6 @@ cv::Mat renderMaskOverlay(const cv::Mat& image, const InstanceMasks& masks) {
 }
 
 namespace {
-nlohmann::json statsJson(const SampleStats& s) {
-  return {{"mean_ms", s.mean}, {"median_ms", s.median}, {"max_ms", s.max}, {"count", s.count}};
-}
-
 nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p, const KittiSequence& seq,
                            size_t first, double wall_s, const StageTimings& load) {
   nlohmann::json keyframes = nlohmann::json::array();
@@ -105,7 +101,7 @@ nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p,
                          {"inliers", f.inliers}});
   }
   nlohmann::json timing = p.timings().toJson();
-  timing["load"] = statsJson(load.stats("load"));
+  timing.update(load.toJson());  // adds "load"
   const double n = static_cast<double>(p.numFrames());
   return {{"sequence", seq.directory()},
           {"mode", o.mode},

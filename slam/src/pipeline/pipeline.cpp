@@ -1,6 +1,8 @@
 #include <riw/core/error.hpp>
 #include <riw/slam/pipeline/async_segmenter.hpp>
 #include <riw/slam/pipeline/background_worker.hpp>
+#include <riw/slam/lidar/preprocess.hpp>
+#include <riw/slam/map/transform_cloud.hpp>
 #include <riw/slam/pipeline/pipeline.hpp>
 
 #include <spdlog/spdlog.h>
@@ -43,25 +45,12 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
 }
 
 namespace {
-/// Flags points whose SemanticKITTI label is a moving class; returns how many were new.
-size_t flagLabelledMoving(PointCloud& scan) {
-  if (!scan.hasLabels()) return 0;
-  if (scan.dynamic.size() != scan.size()) scan.dynamic.assign(scan.size(), 0);
-  size_t n = 0;
-  for (size_t i = 0; i < scan.size(); ++i)
-    if (isMovingClass(labelClass(scan.label[i])) && !scan.dynamic[i]) {
-      scan.dynamic[i] = 1;
-      ++n;
-    }
-  return n;
-}
-
-PointCloud transformed(const PointCloud& cloud, const SE3& T) {
-  PointCloud out = cloud;
-  const Eigen::Matrix3f R = T.rotation().cast<float>();
-  const Eigen::Vector3f t = T.translation().cast<float>();
-  for (auto& p : out.xyz) p = R * p + t;
-  return out;
+/// Splits a scan by its dynamic flags (no flags: everything is static).
+void splitByDynamic(const PointCloud& scan, PointCloud& kept, PointCloud& removed) {
+  for (size_t i = 0; i < scan.size(); ++i) {
+    const bool dynamic = i < scan.dynamic.size() && scan.dynamic[i];
+    (dynamic ? removed : kept).push(scan, i);
+  }
 }
 
 void append(PointCloud& dst, const PointCloud& src) {
@@ -162,7 +151,7 @@ struct Pipeline::Impl {
     fr.frame = f.index;
     KeyframeReport kr;
     kr.frame = f.index;
-    if (oracle) kr.labelled_dynamic = flagLabelledMoving(f.scan);
+    if (oracle) kr.labelled_dynamic = lidar::markMovingFromLabels(f.scan);
     lidar::LidarFrameResult r;
     {
       ScopedStage s(timings, "lidar_odometry");
@@ -174,11 +163,8 @@ struct Pipeline::Impl {
     fr.warning = r.warning;
     if (r.keyframe) {
       PointCloud cleaned, removed;
-      for (size_t i = 0; i < f.scan.size(); ++i) {
-        const bool dyn = i < f.scan.dynamic.size() && f.scan.dynamic[i];
-        (dyn ? removed : cleaned).push(f.scan, i);
-      }
-      append(removed_world, transformed(removed, r.pose));
+      splitByDynamic(f.scan, cleaned, removed);
+      append(removed_world, transformCloud(removed, r.pose));
       fuse(cleaned, r.pose, f.index, f.scan);
       kr.lidar = r;
       keyframes.push_back(kr);
@@ -206,7 +192,7 @@ struct Pipeline::Impl {
       ScopedStage s(timings, "dynamic_filter");
       filtered = dynamic.filter(scan, masks);
       markDynamic(scan, filtered);
-      if (oracle && config.oracle_full_scan) kr.labelled_dynamic = flagLabelledMoving(scan);
+      if (oracle && config.oracle_full_scan) kr.labelled_dynamic = lidar::markMovingFromLabels(scan);
     }
     kr.dynamic = filtered.counts;
     // The visual estimate seeds the LiDAR scan-to-map refinement.
@@ -232,8 +218,8 @@ struct Pipeline::Impl {
       else tracker->refreshKeyframe(p.tracker_id, p.image, scan, filtered.visual_exclusion, T_world_cam);
     }
     PointCloud cleaned, removed_points;
-    for (size_t i = 0; i < scan.size(); ++i) (scan.dynamic[i] ? removed_points : cleaned).push(scan, i);
-    append(removed_world, transformed(removed_points, T_world_velo));
+    splitByDynamic(scan, cleaned, removed_points);
+    append(removed_world, transformCloud(removed_points, T_world_velo));
     if (observer) observer(p.frame, p.image, masks, filtered);
     fuse(cleaned, T_world_velo, p.frame, scan);
     keyframes.push_back(std::move(kr));

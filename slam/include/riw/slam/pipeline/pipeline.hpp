@@ -68,7 +68,7 @@ struct KeyframeReport {
   double segmentation_ms = 0;      // in the worker
   int frames_waited = 0;           // frames between the keyframe and its masks
   DynamicFilterCounts dynamic;     // what the filter removed
-  size_t labelled_dynamic = 0;     // points flagged from labels (oracle_full_scan / lidar mode)
+  size_t labelled_dynamic = 0;     // labelled moving points in the scan (oracle_full_scan / lidar mode)
   lidar::LidarFrameResult lidar;   // scan-to-map refinement
   std::string warning;
 };
