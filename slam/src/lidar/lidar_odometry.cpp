@@ -89,7 +89,8 @@ struct LidarOdometry::Impl {
   /// guess/previous_frame set: the initial guess comes from outside (visual odometry on the
   /// pipeline's keyframes) and the sweep motion for deskewing from the frame before.
   LidarFrameResult process(const PointCloud& scan, const std::optional<SE3>& guess = std::nullopt,
-                           const std::optional<SE3>& previous_frame = std::nullopt) {
+                           const std::optional<SE3>& previous_frame = std::nullopt,
+                           const std::vector<SE3>& alternatives = {}) {
     LidarFrameResult r;
     r.index = poses.size();
     r.prediction = guess ? *guess : predict();
@@ -149,6 +150,18 @@ struct LidarOdometry::Impl {
     RegistrationResult reg = has_velocity || guess
                                  ? registerToMap(edges, planes, map, r.prediction, true, deskew, config.registration)
                                  : registerWithoutPrior(edges, planes, r.prediction, deskew);
+    for (const SE3& alternative : alternatives) {
+      // A second opinion on the initial guess (the pipeline's LiDAR-only prediction when the
+      // visual estimate disagrees with it): the registration with more inliers wins.
+      RegistrationResult other = registerToMap(edges, planes, map, alternative, true, deskew, config.registration);
+      spdlog::debug("frame {}: guess {} inliers, alternative {} inliers", r.index, reg.inliers, other.inliers);
+      if (other.usable && (!reg.usable || other.inliers > reg.inliers)) {
+        other.iterations += reg.iterations;
+        reg = other;
+        r.prediction = alternative;
+        r.used_alternative = true;
+      }
+    }
     if (bootstrap_pending && reg.converged && config.deskew && !guess) {
       // The first motion is known now: deskew the first frame with it, re-seed the map, refine.
       const SE3 first_motion = poses.back().inverse() * reg.pose;
@@ -207,8 +220,9 @@ LidarOdometry::LidarOdometry(LidarOdometry&&) noexcept = default;
 LidarOdometry& LidarOdometry::operator=(LidarOdometry&&) noexcept = default;
 
 LidarFrameResult LidarOdometry::process(const PointCloud& scan) { return impl_->process(scan); }
-LidarFrameResult LidarOdometry::process(const PointCloud& scan, const SE3& guess, const SE3& previous_frame_pose) {
-  return impl_->process(scan, guess, previous_frame_pose);
+LidarFrameResult LidarOdometry::process(const PointCloud& scan, const SE3& guess, const SE3& previous_frame_pose,
+                                        const std::vector<SE3>& alternatives) {
+  return impl_->process(scan, guess, previous_frame_pose, alternatives);
 }
 LidarFrameResult LidarOdometry::skipFrame(const std::string& reason) { return impl_->skipFrame(reason); }
 const std::vector<SE3>& LidarOdometry::poses() const { return impl_->poses; }

@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include <deque>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -32,6 +33,7 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   root.get("window_refinement", c.window_refinement);
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
   root.get("oracle_full_scan", c.oracle_full_scan);
+  root.get("hypothesis_disagreement_m", c.hypothesis_disagreement_m, 0.0, 1000.0);
   c.lidar = lidar::LidarOdometryConfig::fromConfig(root.section("lidar"));
   ConfigReader visual = root.section("visual");
   c.visual.read(visual);
@@ -90,7 +92,7 @@ struct Pipeline::Impl {
     size_t frame = 0;
     cv::Mat image, gt_mask;
     std::shared_ptr<PointCloud> scan;
-    size_t tracker_id = 0;  // the keyframe's id in the tracker (visual-lidar)
+    std::optional<size_t> tracker_id;  // set when the keyframe entered the tracker before its masks
     bool submitted = false;
     int waited = 0;
   };
@@ -200,22 +202,42 @@ struct Pipeline::Impl {
     SE3 previous = guess;  // the frame before the keyframe sets the sweep motion (deskew)
     for (size_t i = 1; i < frame_order.size(); ++i)
       if (frame_order[i] == p.frame) previous = poseOf(frame_order[i - 1]);
+    std::vector<SE3> alternatives;
+    if (const std::optional<SE3> own = lidarPrediction(p.frame);
+        own && (own->inverse() * guess).translation().norm() > config.hypothesis_disagreement_m)
+      alternatives.push_back(*own);
     {
       ScopedStage s(timings, "lidar_mapping");
-      kr.lidar = lidar.process(scan, guess, previous);
+      kr.lidar = lidar.process(scan, guess, previous, alternatives);
     }
+    kr.visual_guess_rejected = kr.lidar.used_alternative;
     const SE3 T_world_velo = kr.lidar.pose;
     if (!kr.lidar.warning.empty() && kr.warning.empty()) kr.warning = kr.lidar.warning;
     reanchor(p.frame);
     keyframe_pose[p.frame] = T_world_velo;
     relation.erase(p.frame);
+    // Every frame since the keyframe now hangs off it: the tracker's recent poses move with it.
+    tracker->correctWorld(T_world_velo * guess.inverse());
+    if (kr.visual_guess_rejected || !trackedOk(p.frame)) {
+      // The visual motion is not to be trusted here: restart the motion model from the LiDAR's.
+      if (const std::optional<SE3> v = lidarVelocity()) {
+        const SE3 last = poseOf(latestPosedFrame());
+        tracker->setMotion(last * v->inverse() * T_velo_cam2, last * T_velo_cam2);
+      }
+    }
     {
-      // The keyframe has been tracked against since it was inserted: refresh its points without
-      // the masked ones and move it to the refined pose.
       ScopedStage s(timings, "keyframe_refresh");
       const SE3 T_world_cam = T_world_velo * T_velo_cam2;
-      if (masks.scores.empty()) tracker->setKeyframePose(p.tracker_id, T_world_cam);
-      else tracker->refreshKeyframe(p.tracker_id, p.image, scan, filtered.visual_exclusion, T_world_cam);
+      if (!p.tracker_id) {
+        // Masked from the start: it becomes the tracking reference only now.
+        const visual::Keyframe& kf = tracker->addKeyframe(p.image, scan, filtered.visual_exclusion, T_world_cam);
+        tracker_kf_frame[kf.id] = p.frame;
+      } else if (masks.scores.empty()) {
+        tracker->setKeyframePose(*p.tracker_id, T_world_cam);
+      } else {
+        // The first keyframe is tracked against before its masks arrive: refresh its points.
+        tracker->refreshKeyframe(*p.tracker_id, p.image, scan, filtered.visual_exclusion, T_world_cam);
+      }
     }
     PointCloud cleaned, removed_points;
     splitByDynamic(scan, cleaned, removed_points);
@@ -223,6 +245,41 @@ struct Pipeline::Impl {
     if (observer) observer(p.frame, p.image, masks, filtered);
     fuse(cleaned, T_world_velo, p.frame, scan);
     keyframes.push_back(std::move(kr));
+  }
+
+  /// Per-frame motion (velodyne frame) between the last two refined keyframes before `frame`:
+  /// exp(log(T_k1^-1 T_k2) / (k2 - k1)); returns the later keyframe too.
+  std::optional<std::pair<SE3, std::map<size_t, SE3>::const_iterator>> keyframeVelocity(size_t frame) const {
+    auto it = keyframe_pose.lower_bound(frame);
+    if (it == keyframe_pose.begin()) return std::nullopt;
+    const auto k2 = std::prev(it);
+    if (k2 == keyframe_pose.begin()) return std::nullopt;
+    const auto k1 = std::prev(k2);
+    const double gap = static_cast<double>(k2->first - k1->first);
+    return std::make_pair(SE3::exp((k1->second.inverse() * k2->second).log() / gap), k2);
+  }
+  std::optional<SE3> lidarVelocity() const {
+    const auto v = keyframeVelocity(std::numeric_limits<size_t>::max());
+    return v ? std::optional<SE3>(v->first) : std::nullopt;
+  }
+  /// The LiDAR's own guess for keyframe `frame`: constant velocity from the last two refined
+  /// keyframes, T_k2 exp(log(v) (frame - k2)).
+  std::optional<SE3> lidarPrediction(size_t frame) const {
+    const auto v = keyframeVelocity(frame);
+    if (!v) return std::nullopt;
+    const auto& [velocity, k2] = *v;
+    return k2->second * SE3::exp(velocity.log() * static_cast<double>(frame - k2->first));
+  }
+  /// The newest frame with a pose (the frame being processed may not have one yet).
+  size_t latestPosedFrame() const {
+    for (auto it = frame_order.rbegin(); it != frame_order.rend(); ++it)
+      if (keyframe_pose.count(*it) || relation.count(*it)) return *it;
+    throw Error("pipeline: no frame has a pose yet");
+  }
+  bool trackedOk(size_t frame) const {
+    for (auto it = frames.rbegin(); it != frames.rend(); ++it)
+      if (it->frame == frame) return it->tracking_ok;
+    return true;
   }
 
   /// Frames after keyframe k that were tracked against an older keyframe are re-expressed
@@ -288,6 +345,11 @@ struct Pipeline::Impl {
       if (!p.submitted) submit(p, f.image);
       else ++p.waited;
     }
+    // Frames are tracked against the last masked keyframe while the newest waits for its masks,
+    // unless that keyframe was already a poor reference (seen less than a new keyframe needs):
+    // then tracking waits for the masks.
+    if (!pending.empty() && !frames.empty() && frames.back().visible_ratio < config.keyframes.min_visible_ratio)
+      tryPromote(true);
     visual::TrackingResult tr;
     SE3 T_world_cam;
     {
@@ -303,28 +365,34 @@ struct Pipeline::Impl {
     fr.tracking_ok = tr.ok;
     fr.visible_ratio = tr.stats.visible_ratio;
     fr.inliers = tr.stats.inliers;
-    if (!tr.ok) fr.warning = "visual tracking failed: constant-velocity prediction used";
+    if (!tr.ok) fr.warning = "visual tracking failed (" + tr.failure + "): constant-velocity prediction used";
     const size_t kf_frame = tracker_kf_frame.at(tr.keyframe_id);
     const SE3 T_world_velo = T_world_cam * T_cam2_velo;
     relation[f.index] = Relation{kf_frame, poseOf(kf_frame).inverse() * T_world_velo};
-    const visual::KeyframeDecision decision = selector.decide(tr);
-    fr.keyframe = decision.insert;
+    // One keyframe waits for its masks at a time: frames go on tracking against the last masked
+    // keyframe meanwhile (a keyframe is at most max_segmentation_lag frames old when it enters).
+    fr.keyframe = pending.empty() && selector.decide(tr).insert;
     frames.push_back(fr);
     tryPromote(false);
     if (fr.keyframe) insertKeyframe(f, T_world_cam);
   }
 
-  /// A new keyframe enters the tracker at once (unmasked, at its tracked pose) so tracking goes
-  /// on against it; masks, LiDAR refinement and fusion follow in promote().
+  /// A new keyframe waits in `pending` for its masks; mapping, fusion and its entry into the
+  /// tracker follow in promote(). Without a segmenter (and for the first frame, which tracking
+  /// needs at once) it enters the tracker now, unmasked, at its tracked pose.
   void insertKeyframe(PipelineFrame& f, const SE3& T_world_cam) {
-    {
-      ScopedStage s(timings, "keyframe_insert");
-      const visual::Keyframe& kf = tracker->setKeyframe(f.image, f.scan, {}, T_world_cam);
+    ScopedStage s(timings, "keyframe_insert");
+    Pending p;
+    p.frame = f.index;
+    p.image = f.image;
+    p.gt_mask = f.gt_moving_mask;
+    p.scan = std::make_shared<PointCloud>(std::move(f.scan));
+    if (!segmenter || !tracker->hasKeyframe()) {
+      const visual::Keyframe& kf = tracker->setKeyframe(f.image, *p.scan, {}, T_world_cam);
       tracker_kf_frame[kf.id] = f.index;
-      Pending p{f.index, f.image, f.gt_moving_mask, std::make_shared<PointCloud>(std::move(f.scan))};
       p.tracker_id = kf.id;
-      pending.push_back(std::move(p));
     }
+    pending.push_back(std::move(p));
     if (!segmenter) tryPromote(true);
   }
 };

@@ -9,7 +9,9 @@ namespace riw::visual {
 void DirectTrackerConfig::read(ConfigReader& section) {
   section.get("pyramid_levels", pyramid_levels, 1, 8)
       .get("window_size", window_size, 1, 32)
-      .get("window_coarsest_level", window_coarsest_level, 0, 8);
+      .get("window_coarsest_level", window_coarsest_level, 0, 8)
+      .get("max_prediction_deviation_m", max_prediction_deviation_m, 0.0, 1e6)
+      .get("max_prediction_deviation_deg", max_prediction_deviation_deg, 0.0, 180.0);
   ConfigReader depth_section = section.section("depth");
   depth.read(depth_section);
   ConfigReader selection_section = section.section("selection");
@@ -36,22 +38,46 @@ void DirectTracker::checkImage(const cv::Mat& image) const {
                 ", the camera expects " + std::to_string(camera_.width) + "x" + std::to_string(camera_.height));
 }
 
-const Keyframe& DirectTracker::setKeyframe(const cv::Mat& image, const cv::Mat& depth, const cv::Mat& exclusion_mask,
-                                           const std::optional<SE3>& T_world_kf) {
+const Keyframe& DirectTracker::pushKeyframe(const cv::Mat& image, const cv::Mat& depth, const cv::Mat& exclusion_mask,
+                                            const SE3& T_world_kf) {
   checkImage(image);
   const ImagePyramid pyramid(image, config_.pyramid_levels);
   auto kf = std::make_shared<Keyframe>();
   kf->id = next_id_++;
-  kf->T_world_kf = T_world_kf ? *T_world_kf : last_pose_.value_or(SE3());
+  kf->T_world_kf = T_world_kf;
   kf->points = makeKeyframePoints(pyramid, camera_, selectPoints(pyramid, depth, exclusion_mask, config_.selection));
   kf->image_size = image.size();
   window_.push_back(kf);
   while (window_.size() > static_cast<size_t>(config_.window_size)) window_.pop_front();
-  // The keyframe is the latest frame: its (possibly refined) pose is the motion model's newest.
-  if (motion_.empty()) motion_.update(kf->T_world_kf);
-  else motion_.correctLatest(kf->T_world_kf);
-  last_pose_ = kf->T_world_kf;
   return *kf;
+}
+
+const Keyframe& DirectTracker::setKeyframe(const cv::Mat& image, const cv::Mat& depth, const cv::Mat& exclusion_mask,
+                                           const std::optional<SE3>& T_world_kf) {
+  const Keyframe& kf = pushKeyframe(image, depth, exclusion_mask, T_world_kf ? *T_world_kf : last_pose_.value_or(SE3()));
+  // The keyframe is the latest frame: its (possibly refined) pose is the motion model's newest.
+  if (motion_.empty()) motion_.update(kf.T_world_kf);
+  else motion_.correctLatest(kf.T_world_kf);
+  last_pose_ = kf.T_world_kf;
+  return kf;
+}
+
+const Keyframe& DirectTracker::addKeyframe(const cv::Mat& image, const PointCloud& scan, const cv::Mat& exclusion_mask,
+                                           const SE3& T_world_kf) {
+  checkImage(image);
+  return pushKeyframe(image, projectScanToDepth(scan, T_cam_lidar_, camera_, config_.depth), exclusion_mask, T_world_kf);
+}
+
+void DirectTracker::setMotion(const SE3& T_world_prev, const SE3& T_world_last) {
+  motion_.reset();
+  motion_.update(T_world_prev);
+  motion_.update(T_world_last);
+  last_pose_ = T_world_last;
+}
+
+void DirectTracker::correctWorld(const SE3& correction) {
+  motion_.transform(correction);
+  if (last_pose_) last_pose_ = correction * *last_pose_;
 }
 
 const Keyframe& DirectTracker::setKeyframe(const cv::Mat& image, const PointCloud& scan, const cv::Mat& exclusion_mask,
@@ -96,18 +122,39 @@ TrackingResult DirectTracker::track(const cv::Mat& image, const SE3& T_cur_kf_gu
   r.stats = a.stats;
   r.iterations = a.iterations;
   r.keyframe_id = kf.id;
-  // A failed track keeps the motion model going with its own prediction.
-  const SE3 pose = r.ok ? r.T_world_cur : kf.T_world_kf * T_cur_kf_guess.inverse();
-  motion_.update(pose);
-  last_pose_ = pose;
+  if (!r.ok) keepPrediction(r, T_cur_kf_guess, "too few inliers");
+  motion_.update(r.T_world_cur);
+  last_pose_ = r.T_world_cur;
   r.time_ms = watch.elapsedMs();
   return r;
+}
+
+void DirectTracker::keepPrediction(TrackingResult& r, const SE3& T_cur_kf_guess, const std::string& why) const {
+  // A failed track keeps the motion model going with its own prediction.
+  r.ok = false;
+  r.failure = why;
+  r.T_cur_kf = T_cur_kf_guess;
+  r.T_world_cur = keyframe().T_world_kf * T_cur_kf_guess.inverse();
 }
 
 TrackingResult DirectTracker::track(const cv::Mat& image) {
   const Keyframe& kf = keyframe();
   const SE3 T_world_guess = motion_.predict();
-  return track(image, T_world_guess.inverse() * kf.T_world_kf);
+  const SE3 T_cur_kf_guess = T_world_guess.inverse() * kf.T_world_kf;
+  const bool has_velocity = motion_.hasVelocity();  // before track() adds this frame
+  TrackingResult r = track(image, T_cur_kf_guess);
+  // A vehicle's velocity changes little in one frame: an estimate far from the constant-velocity
+  // prediction is a wrong basin (a lead car moving with us, a crossing bus), not motion.
+  const SE3 deviation = T_world_guess.inverse() * r.T_world_cur;
+  const double dev_m = deviation.translation().norm(), dev_deg = rotationAngle(deviation.rotation()) * 180.0 / M_PI;
+  if (r.ok && has_velocity &&
+      (dev_m > config_.max_prediction_deviation_m || dev_deg > config_.max_prediction_deviation_deg)) {
+    keepPrediction(r, T_cur_kf_guess,
+                   "estimate " + std::to_string(dev_m) + " m / " + std::to_string(dev_deg) + " deg off the prediction");
+    motion_.correctLatest(r.T_world_cur);
+    last_pose_ = r.T_world_cur;
+  }
+  return r;
 }
 
 WindowRefinement DirectTracker::refineWithWindow(const SE3& T_world_cur_guess) {

@@ -9,6 +9,11 @@ void ConstantVelocityModel::update(const SE3& T_world_cam) {
 
 void ConstantVelocityModel::correctLatest(const SE3& T_world_cam) { last_ = T_world_cam; }
 
+void ConstantVelocityModel::transform(const SE3& correction) {
+  if (last_) last_ = correction * *last_;
+  if (prev_) prev_ = correction * *prev_;
+}
+
 void ConstantVelocityModel::reset() {
   last_.reset();
   prev_.reset();

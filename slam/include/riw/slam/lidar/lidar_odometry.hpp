@@ -57,6 +57,7 @@ struct LidarFrameResult {
   bool converged = false;  // registration converged (false also for skipped/empty frames)
   bool keyframe = false;
   bool skipped = false;    // no scan (bad frame): the prediction was used
+  bool used_alternative = false;  // an alternative initial guess won (prediction = that guess)
   std::string warning;     // empty when all went well
   std::vector<std::pair<std::string, double>> timings_ms;  // per stage, in order
 };
@@ -74,7 +75,10 @@ class LidarOdometry {
   /// estimate of a keyframe) instead of the constant-velocity prediction. previous_frame_pose is
   /// the pose of the frame just before this scan (it may not have been processed here): their
   /// difference is the sweep motion used for deskewing. Frames need not be consecutive.
-  LidarFrameResult process(const PointCloud& scan, const SE3& guess, const SE3& previous_frame_pose);
+  /// Each of `alternatives` is registered from as well (once a map exists); the result with the
+  /// most inliers is kept (LidarFrameResult::used_alternative tells which won).
+  LidarFrameResult process(const PointCloud& scan, const SE3& guess, const SE3& previous_frame_pose,
+                           const std::vector<SE3>& alternatives = {});
   /// Advances one frame without a scan, with the constant-velocity prediction.
   LidarFrameResult skipFrame(const std::string& reason);
 

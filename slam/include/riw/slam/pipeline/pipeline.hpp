@@ -48,8 +48,13 @@ struct PipelineConfig {
   /// Oracle only: also flag labelled moving points outside the camera's view (a 360-degree
   /// oracle); off by default so the oracle measures what image masks can do.
   bool oracle_full_scan = false;
+  /// A keyframe whose visual estimate is this far from the LiDAR's own constant-velocity
+  /// prediction is registered from both; the registration with more inliers wins. Guards against
+  /// photometric tracking locked onto cars moving with us (stop-and-go traffic).
+  double hypothesis_disagreement_m = 0.15;
 
-  /// Reads keys mode, fuse_map, window_refinement, max_segmentation_lag, oracle_full_scan and the
+  /// Reads keys mode, fuse_map, window_refinement, max_segmentation_lag, oracle_full_scan,
+  /// hypothesis_disagreement_m and the
   /// sections above. The caller calls finish() on the root reader.
   static PipelineConfig fromConfig(ConfigReader& root);
 };
@@ -70,6 +75,7 @@ struct KeyframeReport {
   DynamicFilterCounts dynamic;     // what the filter removed
   size_t labelled_dynamic = 0;     // labelled moving points in the scan (oracle_full_scan / lidar mode)
   lidar::LidarFrameResult lidar;   // scan-to-map refinement
+  bool visual_guess_rejected = false;  // the LiDAR's own prediction registered better
   std::string warning;
 };
 

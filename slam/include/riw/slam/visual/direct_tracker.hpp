@@ -24,6 +24,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <string>
 
 namespace riw::visual {
 
@@ -34,8 +35,13 @@ struct DirectTrackerConfig {
   DirectAlignmentConfig alignment;
   int window_size = 3;            // keyframes kept for the sliding-window refinement
   int window_coarsest_level = 1;  // the refinement starts at the tracked pose: skip coarse levels
+  /// track(image) rejects an estimate this far from the constant-velocity prediction (a car at
+  /// 10 Hz changes its motion by a few cm and a fraction of a degree per frame).
+  double max_prediction_deviation_m = 0.5;
+  double max_prediction_deviation_deg = 5.0;
 
-  /// Keys: pyramid_levels, window_size, window_coarsest_level; sections depth, selection,
+  /// Keys: pyramid_levels, window_size, window_coarsest_level, max_prediction_deviation_m,
+  /// max_prediction_deviation_deg; sections depth, selection,
   /// alignment (see the component configs).
   void read(ConfigReader& section);
 };
@@ -48,7 +54,8 @@ struct Keyframe {
 };
 
 struct TrackingResult {
-  bool ok = false;
+  bool ok = false;           // false: the poses below are the prediction
+  std::string failure;       // why not ok
   SE3 T_cur_kf;              // maps keyframe-camera points into the current camera
   SE3 T_world_cur;           // T_world_kf * T_cur_kf^-1
   AffineBrightness affine;   // I_cur ~ exp(a) I_kf + b
@@ -86,6 +93,18 @@ class DirectTracker {
   const Keyframe& setKeyframe(const cv::Mat& image, const PointCloud& scan, const cv::Mat& exclusion_mask = {},
                               const std::optional<SE3>& T_world_kf = std::nullopt);
 
+  /// Adds a keyframe of an earlier frame (the pipeline adds a keyframe once its moving-object
+  /// masks arrived, so tracking never runs against unmasked cars): it becomes the tracking
+  /// reference; the motion model is untouched (the frame is not the latest one).
+  const Keyframe& addKeyframe(const cv::Mat& image, const PointCloud& scan, const cv::Mat& exclusion_mask,
+                              const SE3& T_world_kf);
+  /// Moves the recent trajectory the motion model holds by a world-frame correction
+  /// (T_world_new = correction * T_world_old), e.g. when the keyframe the latest frames hang off
+  /// was refined by LiDAR: the prediction then starts from where those frames now are.
+  void correctWorld(const SE3& correction);
+  /// Restarts the motion model from two poses (e.g. the LiDAR's motion when tracking failed).
+  void setMotion(const SE3& T_world_prev, const SE3& T_world_last);
+
   /// Tracks `image` against the keyframe from an initial guess of T_cur_kf.
   TrackingResult track(const cv::Mat& image, const SE3& T_cur_kf_guess);
   /// Tracks with the constant-velocity guess.
@@ -117,6 +136,9 @@ class DirectTracker {
 
  private:
   void checkImage(const cv::Mat& image) const;
+  void keepPrediction(TrackingResult& r, const SE3& T_cur_kf_guess, const std::string& why) const;
+  const Keyframe& pushKeyframe(const cv::Mat& image, const cv::Mat& depth, const cv::Mat& exclusion_mask,
+                               const SE3& T_world_kf);
 
   PinholeCamera camera_;
   SE3 T_cam_lidar_;
