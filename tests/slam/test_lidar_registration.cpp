@@ -109,6 +109,26 @@ TEST(LidarRegistration, EmptyScansAndSkippedFramesUseTheConstantVelocityPredicti
   EXPECT_EQ(odometry.poses().size(), 6u);
 }
 
+TEST(LidarRegistration, AnAlternativeInitialGuessWinsWhenItRegistersBetter) {
+  // The pipeline passes its LiDAR-only prediction next to a visual guess: whichever start
+  // registers with more inliers is kept, so a guess 2.5 m off cannot drag the pose away.
+  const test_scene::Street street = test_scene::Street::standard();
+  const SE3 step = pose(0.5, 0.0, 0.0, 0.0, 0.0, 0.2);
+  const SE3 truth = step * step;
+  const SE3 far_off = truth * pose(2.5, 0.3, 0.0, 0.0, 0.0, 2.0), close = truth * pose(0.1, 0.0, 0.0, 0.0, 0.0, 0.1);
+  for (const bool visual_is_wrong : {true, false}) {
+    LidarOdometry odometry;
+    odometry.process(test_scene::scan(street, SE3()));
+    odometry.process(test_scene::scan(street, step));
+    const SE3 guess = visual_is_wrong ? far_off : close, alternative = visual_is_wrong ? close : far_off;
+    const LidarFrameResult r = odometry.process(test_scene::scan(street, truth), guess, step, {alternative});
+    EXPECT_EQ(r.used_alternative, visual_is_wrong);
+    EXPECT_LT((r.pose.translation() - truth.translation()).norm(), 0.03) << r.pose.translation().transpose();
+    EXPECT_LT(angleDeg(r.pose, truth), 0.1);
+    EXPECT_LT((r.prediction.translation() - close.translation()).norm(), 1e-12);
+  }
+}
+
 TEST(LidarRegistration, ConfigFromYamlOverridesDefaultsAndRejectsUnknownKeys) {
   ConfigReader reader = ConfigReader::fromString(
       "deskew: true\nregistration:\n  max_iterations: 7\n  loss: cauchy\nmap:\n  planes: {voxel_size: 0.8}\n");

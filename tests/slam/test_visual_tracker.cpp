@@ -32,6 +32,12 @@ TEST(VisualMotionModel, RepeatsTheLastMotion) {
   const SE3 c = pose(0.1, 1.2, 2.0);
   m.correctLatest(c);
   EXPECT_LT(poseError(m.predict(), c * (a.inverse() * c)).translation, 1e-12);
+  // A world-frame correction moves the poses, not the velocity.
+  const SE3 shift = pose(1.0, 0, 10.0);
+  const SE3 velocity = m.velocity();
+  m.transform(shift);
+  EXPECT_LT(poseError(m.predict(), shift * c * velocity).translation, 1e-12);
+  EXPECT_LT(poseError(m.velocity(), velocity).translation, 1e-12);
   m.reset();
   EXPECT_TRUE(m.empty());
 }
@@ -75,6 +81,61 @@ TEST(VisualTracker, TracksARenderedSequenceWithTheConstantVelocityGuess) {
   // A pose update of a window keyframe (e.g. from LiDAR mapping).
   EXPECT_TRUE(tracker.setKeyframePose(0, truth[0]));
   EXPECT_FALSE(tracker.setKeyframePose(7, truth[0]));
+}
+
+TEST(VisualTracker, KeepsThePredictionWhenAnEstimateJumpsAwayFromIt) {
+  // Frames 1-2 move 0.2 m each; frame 3 is rendered 0.6 m beyond the constant-velocity
+  // prediction (as a lead car moving with us pulls the estimate): with the 0.3 m gate the
+  // estimate is rejected and the prediction kept; without the gate alignment finds frame 3.
+  const PinholeCamera cam = scene::testCamera();
+  std::vector<SE3> truth;
+  for (int i = 0; i <= 2; ++i) truth.push_back(pose(0, 0.2 * i, 0));
+  const SE3 jumped = pose(0, 0.6 + 0.6, 0), predicted = pose(0, 0.6, 0);
+  for (const double gate : {0.3, 100.0}) {
+    DirectTrackerConfig cfg;
+    cfg.pyramid_levels = 4;
+    cfg.max_prediction_deviation_m = gate;
+    DirectTracker tracker(cam, SE3(), cfg);
+    const scene::Rendered f0 = scene::render(truth[0]);
+    tracker.setKeyframe(f0.image, scene::sparsifyRows(f0.depth, 3));
+    for (int i = 1; i <= 2; ++i) ASSERT_TRUE(tracker.track(scene::render(truth[i]).image).ok);
+    const TrackingResult r = tracker.track(scene::render(jumped).image);
+    if (gate < 1) {
+      EXPECT_FALSE(r.ok);
+      EXPECT_NE(r.failure.find("off the prediction"), std::string::npos) << r.failure;
+      EXPECT_LT(poseError(r.T_world_cur, predicted).translation, 0.01);
+      // The motion model goes on from the prediction: the next guess is 0.2 m further.
+      EXPECT_LT(poseError(tracker.motionModel().predict(), pose(0, 0.8, 0)).translation, 0.01);
+    } else {
+      EXPECT_TRUE(r.ok) << r.failure;
+      EXPECT_LT(poseError(r.T_world_cur, jumped).translation, 0.01);
+    }
+  }
+}
+
+TEST(VisualTracker, LateKeyframesAndWorldCorrectionsLeaveTheVelocityAlone) {
+  const PinholeCamera cam = scene::testCamera();
+  DirectTracker tracker(cam, SE3(), {});
+  const scene::Rendered f0 = scene::render(pose(0, 0, 0)), f1 = scene::render(pose(0, 0.2, 0));
+  tracker.setKeyframe(f0.image, scene::sparsifyRows(f0.depth, 3));
+  ASSERT_TRUE(tracker.track(f1.image).ok);
+  ASSERT_TRUE(tracker.track(scene::render(pose(0, 0.4, 0)).image).ok);
+  const SE3 before = tracker.motionModel().predict();
+  EXPECT_LT(poseError(before, pose(0, 0.6, 0)).translation, 0.01);
+  // A keyframe of frame 1 that arrives late becomes the reference, the prediction stays.
+  PointCloud no_scan;
+  const Keyframe& late = tracker.addKeyframe(f1.image, no_scan, {}, pose(0, 0.2, 0));
+  EXPECT_EQ(late.id, 1u);
+  EXPECT_EQ(tracker.keyframe().id, 1u);
+  EXPECT_LT(poseError(tracker.motionModel().predict(), before).translation, 1e-12);
+  // A world correction (the keyframe moved 5 cm sideways after LiDAR refinement) moves the
+  // prediction by the same correction and keeps the 0.2 m velocity.
+  const SE3 correction = pose(0.05, 0, 0);
+  tracker.correctWorld(correction);
+  EXPECT_LT(poseError(tracker.motionModel().predict(), correction * before).translation, 1e-12);
+  EXPECT_LT(poseError(tracker.motionModel().velocity(), pose(0, 0.2, 0)).translation, 0.01);
+  tracker.setMotion(pose(0, 1.0, 0), pose(0, 1.5, 0));
+  EXPECT_LT(poseError(tracker.motionModel().predict(), pose(0, 2.0, 0)).translation, 1e-12);
 }
 
 TEST(VisualTracker, RejectsBadInput) {
