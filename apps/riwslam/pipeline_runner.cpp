@@ -10,6 +10,8 @@
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include <future>
+
 #include "segmenters.hpp"
 
 namespace riw::app {
@@ -166,14 +168,31 @@ PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
     });
   }
 
+  // Frames are read one ahead in a loader thread, so decoding overlaps processing.
+  struct Loaded {
+    Frame frame;
+    double ms = 0;
+  };
+  auto loadFrame = [&seq, &content](size_t i) {
+    Stopwatch lw;
+    Loaded l;
+    l.frame = seq.load(i, content);
+    l.ms = lw.elapsedMs();
+    return l;
+  };
   StageTimings load;
   Stopwatch wall;
   Progress progress("run " + seq.name() + " [" + o.segmenter + "]", end - begin, o.progress);
+  std::future<Loaded> next = std::async(std::launch::async, loadFrame, begin);
   for (size_t i = begin; i < end; ++i) {
-    Stopwatch lw;
-    Frame frame;
+    std::future<Loaded> current = std::move(next);
+    if (i + 1 < end) next = std::async(std::launch::async, loadFrame, i + 1);
+    Loaded loaded;
     try {
-      frame = seq.load(i, content);
+      Stopwatch waited;
+      loaded = current.get();
+      load.add("load", loaded.ms);
+      load.add("load_wait", waited.elapsedMs());
     } catch (const Error& e) {
       if (!o.skip_bad_frames) {
         progress.done();
@@ -186,12 +205,11 @@ PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
       progress.tick();
       continue;
     }
-    load.add("load", lw.elapsedMs());
     slam::PipelineFrame f;
     f.index = i - begin;
-    f.scan = std::move(frame.scan);
-    f.image = std::move(frame.image);
-    f.gt_moving_mask = std::move(frame.moving_mask);
+    f.scan = std::move(loaded.frame.scan);
+    f.image = std::move(loaded.frame.image);
+    f.gt_moving_mask = std::move(loaded.frame.moving_mask);
     pipeline.process(std::move(f));
     progress.tick();
   }

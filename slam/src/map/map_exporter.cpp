@@ -45,9 +45,14 @@ MapExportSummary MapExporter::writeMaps(const MapFusion& fusion, const PointClou
   voxel << "riwslam voxel_size " << fusion.config().map_voxel;
   PcdWriteOptions map_options;
   map_options.comments = {voxel.str()};
-  const PointCloud cleaned = fusion.cleanedMap();
+  MapCleaning cleaning = fusion.clean();
+  const PointCloud& cleaned = cleaning.cleaned;
+  // The points the visibility check removed join the dynamic filter's removed points.
+  PointCloud removed = removed_world;
+  for (size_t i = 0; i < cleaning.visibility_removed.size(); ++i) removed.push(cleaning.visibility_removed, i);
   summary.cleaned_points = cleaned.size();
-  summary.removed_points = removed_world.size();
+  summary.removed_points = removed.size();
+  summary.visibility_removed_points = cleaning.visibility_removed.size();
   writePcd(MapLayout::cleanedPcd(dir_), cleaned, map_options);
   if (config_.ply) writePly(MapLayout::cleanedPly(dir_), cleaned);
   if (config_.accumulated) {
@@ -55,9 +60,9 @@ MapExportSummary MapExporter::writeMaps(const MapFusion& fusion, const PointClou
     summary.accumulated_points = all.size();
     writePcd(MapLayout::accumulatedPcd(dir_), all, map_options);
   }
-  writePcd(MapLayout::removedPcd(dir_), removed_world);
+  writePcd(MapLayout::removedPcd(dir_), removed);
   if (config_.octomap) fusion.writeOctree(MapLayout::octomap(dir_));
-  if (config_.top_view) writeImageAtomic(MapLayout::topView(dir_), renderTopView(cleaned, removed_world, config_.view));
+  if (config_.top_view) writeImageAtomic(MapLayout::topView(dir_), renderTopView(cleaned, removed, config_.view));
   return summary;
 }
 

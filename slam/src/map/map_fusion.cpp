@@ -25,11 +25,17 @@ void MapFusionConfig::read(ConfigReader& section) {
       .get("ground_without_rays", ground_without_rays);
   ConfigReader g = section.section("ground");
   ground.read(g);
+  ConfigReader v = section.section("visibility");
+  visibility.read(v);
 }
 
 struct MapFusion::State {
   explicit State(const MapFusionConfig& c)
-      : config(c), tree(c.resolution), accumulated_index(1 << 16), inv_map_voxel(static_cast<float>(1.0 / c.map_voxel)) {
+      : config(c),
+        tree(c.resolution),
+        visibility(c.visibility),
+        accumulated_index(1 << 16),
+        inv_map_voxel(static_cast<float>(1.0 / c.map_voxel)) {
     tree.setProbHit(c.prob_hit);
     tree.setProbMiss(c.prob_miss);
     tree.setClampingThresMin(c.clamp_min);
@@ -37,25 +43,34 @@ struct MapFusion::State {
   }
   MapFusionConfig config;
   octomap::OcTree tree;
+  VisibilityCheck visibility;
   VoxelHashMap accumulated_index;                 // map voxel -> slot
   std::vector<Eigen::Vector3d> accumulated_sum;   // xyz sum per slot
   std::vector<double> accumulated_intensity;
   std::vector<uint32_t> accumulated_count;
+  std::vector<uint32_t> accumulated_ground;       // points classified ground per slot
   float inv_map_voxel;
   size_t scans = 0;
 
-  void accumulate(const Eigen::Vector3f& p, float intensity) {
+  void accumulate(const Eigen::Vector3f& p, float intensity, bool ground) {
     const uint32_t slot =
         accumulated_index.insert(packVoxelKey(voxelKeyOf(p, inv_map_voxel)), static_cast<uint32_t>(accumulated_sum.size()));
     if (slot == accumulated_sum.size()) {
       accumulated_sum.emplace_back(Eigen::Vector3d::Zero());
       accumulated_intensity.push_back(0);
       accumulated_count.push_back(0);
+      accumulated_ground.push_back(0);
     }
+    accumulated_ground[slot] += ground;
     accumulated_sum[slot] += p.cast<double>();
     accumulated_intensity[slot] += intensity;
     ++accumulated_count[slot];
   }
+  /// A map voxel is ground when most of its points were classified ground.
+  bool isGroundVoxel(size_t slot) const { return 2 * accumulated_ground[slot] > accumulated_count[slot]; }
+
+  FusionInsertStats fuse(const PointCloud& scan, const Eigen::Vector3d& origin, const std::vector<uint8_t>& ground,
+                         bool ground_without_rays);
 };
 
 MapFusion::MapFusion(const MapFusionConfig& config) {
@@ -67,9 +82,14 @@ MapFusion::~MapFusion() = default;
 MapFusion::MapFusion(MapFusion&&) noexcept = default;
 MapFusion& MapFusion::operator=(MapFusion&&) noexcept = default;
 
-FusionInsertStats MapFusion::insert(const PointCloud& scan_sensor, const SE3& T_world_sensor) {
+FusionInsertStats MapFusion::insert(const PointCloud& scan_sensor, const SE3& T_world_sensor,
+                                    const PointCloud* visibility_scan) {
+  if (!T_world_sensor.translation().allFinite()) throw Error("MapFusion::insert: sensor origin is not finite");
+  Stopwatch watch;
+  const bool visibility = s_->config.visibility.enabled;
   std::vector<uint8_t> ground;
-  if (s_->config.ground_without_rays) ground = classifyGround(scan_sensor, s_->config.ground);
+  if (s_->config.ground_without_rays || visibility) ground = classifyGround(scan_sensor, s_->config.ground);
+  if (visibility) s_->visibility.addScan(visibility_scan ? *visibility_scan : scan_sensor, T_world_sensor);
   // Keep one entry per input point (NaNs included) so the ground flags stay aligned.
   PointCloud world;
   world.xyz.resize(scan_sensor.size());
@@ -77,7 +97,9 @@ FusionInsertStats MapFusion::insert(const PointCloud& scan_sensor, const SE3& T_
   const Eigen::Vector3f t = T_world_sensor.translation().cast<float>();
   for (size_t i = 0; i < scan_sensor.size(); ++i) world.xyz[i] = R * scan_sensor.xyz[i] + t;
   world.intensity = scan_sensor.intensity;
-  return insertWorld(world, T_world_sensor.translation(), ground);
+  FusionInsertStats stats = s_->fuse(world, T_world_sensor.translation(), ground, s_->config.ground_without_rays);
+  stats.ms = watch.elapsedMs();
+  return stats;
 }
 
 FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Vector3d& origin,
@@ -87,19 +109,31 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
                 std::to_string(scan.size()) + " points)");
   if (!origin.allFinite()) throw Error("MapFusion::insertWorld: sensor origin is not finite");
   Stopwatch watch;
+  if (s_->config.visibility.enabled) s_->visibility.addScanWorld(scan, origin);
+  FusionInsertStats stats = s_->fuse(scan, origin, ground, true);
+  stats.ms = watch.elapsedMs();
+  return stats;
+}
+
+void MapFusion::addVisibilityScan(const PointCloud& scan_sensor, const SE3& T_world_sensor) {
+  if (!T_world_sensor.translation().allFinite()) throw Error("MapFusion::addVisibilityScan: sensor origin is not finite");
+  if (s_->config.visibility.enabled) s_->visibility.addScan(scan_sensor, T_world_sensor);
+}
+
+FusionInsertStats MapFusion::State::fuse(const PointCloud& scan, const Eigen::Vector3d& origin,
+                                         const std::vector<uint8_t>& ground, bool ground_without_rays) {
   FusionInsertStats stats;
   stats.input = scan.size();
-  octomap::OcTree& tree = s_->tree;
   const Eigen::Vector3f o = origin.cast<float>();
-  const float min_r2 = static_cast<float>(s_->config.min_range * s_->config.min_range);
-  const float max_r2 = static_cast<float>(s_->config.max_range * s_->config.max_range);
+  const float min_r2 = static_cast<float>(config.min_range * config.min_range);
+  const float max_r2 = static_cast<float>(config.max_range * config.max_range);
 
   // One endpoint per octree leaf (the leaf centre), split into ray endpoints and ground leaves;
   // with ray_voxel > 0 only one ray per ray_voxel cell is cast (every leaf is still a hit).
   octomap::KeySet ray_keys, ground_keys;
   octomap::Pointcloud endpoints;
-  const bool coarse_rays = s_->config.ray_voxel > s_->config.resolution;
-  const float inv_ray_voxel = coarse_rays ? static_cast<float>(1.0 / s_->config.ray_voxel) : 0.f;
+  const bool coarse_rays = config.ray_voxel > config.resolution;
+  const float inv_ray_voxel = coarse_rays ? static_cast<float>(1.0 / config.ray_voxel) : 0.f;
   VoxelHashMap ray_cells(coarse_rays ? scan.size() / 8 + 16 : 16);
   for (size_t i = 0; i < scan.size(); ++i) {
     const Eigen::Vector3f& p = scan.xyz[i];
@@ -109,9 +143,9 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
     octomap::OcTreeKey key;
     if (!tree.coordToKeyChecked(p.x(), p.y(), p.z(), key)) continue;
     ++stats.used;
-    s_->accumulate(p, i < scan.intensity.size() ? scan.intensity[i] : 0.f);
     const bool is_ground = !ground.empty() && ground[i];
-    if (is_ground) {
+    accumulate(p, i < scan.intensity.size() ? scan.intensity[i] : 0.f, is_ground);
+    if (is_ground && ground_without_rays) {
       ground_keys.insert(key);
     } else if (ray_keys.insert(key).second) {
       const uint32_t next = static_cast<uint32_t>(endpoints.size());
@@ -125,7 +159,7 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
   octomap::KeySet free_cells;
   octomap::KeyRay ray;
   const octomap::point3d origin_pt(o.x(), o.y(), o.z());
-  const double margin = s_->config.free_margin;
+  const double margin = config.free_margin;
   for (const octomap::point3d& end : endpoints) {
     const octomap::point3d d = end - origin_pt;
     const double length = d.norm();
@@ -145,8 +179,7 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
   if (lazy) tree.updateInnerOccupancy();
   stats.rays = endpoints.size();
   stats.ground_leaves = ground_keys.size();
-  ++s_->scans;
-  stats.ms = watch.elapsedMs();
+  ++scans;
   return stats;
 }
 
@@ -159,7 +192,30 @@ PointCloud MapFusion::accumulatedMap() const {
   return out;
 }
 
-PointCloud MapFusion::cleanedMap() const {
+MapCleaning MapFusion::clean() const {
+  const PointCloud all = accumulatedMap();
+  MapCleaning out;
+  std::vector<uint8_t> occupied(all.size());
+  for (size_t i = 0; i < all.size(); ++i) occupied[i] = isOccupied(all.xyz[i].cast<double>());
+  std::vector<uint8_t> dynamic;
+  if (s_->config.visibility.enabled) {
+    // Test the occupied non-ground points only (ground: grazing rays, see VisibilityConfig).
+    std::vector<uint8_t> skip(all.size());
+    for (size_t i = 0; i < all.size(); ++i)
+      skip[i] = !occupied[i] || (!s_->config.visibility.test_ground && s_->isGroundVoxel(i));
+    dynamic = s_->visibility.dynamicFlags(all.xyz, skip, &out.visibility);
+  }
+  for (size_t i = 0; i < all.size(); ++i) {
+    PointCloud& to = !occupied[i] ? out.octomap_removed : (!dynamic.empty() && dynamic[i]) ? out.visibility_removed
+                                                                                              : out.cleaned;
+    to.push(all.xyz[i], all.intensity[i]);
+  }
+  return out;
+}
+
+PointCloud MapFusion::cleanedMap() const { return clean().cleaned; }
+
+PointCloud MapFusion::octomapCleanedMap() const {
   const PointCloud all = accumulatedMap();
   PointCloud out;
   out.reserve(all.size());
@@ -167,6 +223,8 @@ PointCloud MapFusion::cleanedMap() const {
     if (isOccupied(all.xyz[i].cast<double>())) out.push(all.xyz[i], all.intensity[i]);
   return out;
 }
+
+PointCloud MapFusion::visibilityRemoved() const { return clean().visibility_removed; }
 
 std::optional<double> MapFusion::occupancy(const Eigen::Vector3d& p) const {
   const octomap::OcTreeNode* node = s_->tree.search(p.x(), p.y(), p.z());
@@ -189,7 +247,9 @@ void MapFusion::writeOctree(const std::string& path) const {
 }
 
 const octomap::OcTree& MapFusion::octree() const { return s_->tree; }
+const VisibilityCheck& MapFusion::visibility() const { return s_->visibility; }
 size_t MapFusion::numScans() const { return s_->scans; }
+size_t MapFusion::numVisibilityScans() const { return s_->visibility.numScans(); }
 const MapFusionConfig& MapFusion::config() const { return s_->config; }
 
 }  // namespace riw::slam

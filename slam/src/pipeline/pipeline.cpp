@@ -30,6 +30,7 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   c.mode = parsePipelineMode(mode);
   root.get("fuse_map", c.fuse_map);
   root.get("fusion_min_distance", c.fusion_min_distance, 0.0, 1000.0);
+  root.get("visibility_min_distance", c.visibility_min_distance, 0.0, 1000.0);
   root.get("window_refinement", c.window_refinement);
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
   root.get("oracle_full_scan", c.oracle_full_scan);
@@ -87,6 +88,7 @@ struct Pipeline::Impl {
   std::map<size_t, size_t> tracker_kf_frame;  // tracker keyframe id -> frame
   std::optional<SE3> last_pose;               // lidar mode and skip prediction
   std::optional<SE3> last_fused;              // pose of the last keyframe fused into the map
+  std::optional<SE3> last_visibility;         // ... whose range image alone was stored
 
   struct Pending {
     size_t frame = 0;
@@ -129,21 +131,33 @@ struct Pipeline::Impl {
     return poseOf(r.keyframe_frame) * r.T_kf_cur;
   }
 
+  /// Keyframes at least fusion_min_distance apart are fused (cleaned scan into the OctoMap, the
+  /// raw scan's range image for the visibility check, the raw scan to the sink); of the others,
+  /// one every visibility_min_distance only adds its range image.
   void fuse(const PointCloud& cleaned, const SE3& T_world_velo, size_t frame, const PointCloud& raw) {
     if (!fusion && !scan_sink) return;
-    if (last_fused && (last_fused->translation() - T_world_velo.translation()).norm() < config.fusion_min_distance)
-      return;
-    last_fused = T_world_velo;
-    auto cleaned_copy = std::make_shared<PointCloud>(cleaned);
-    auto raw_copy = scan_sink ? std::make_shared<PointCloud>(raw) : nullptr;
+    auto distance = [&](const std::optional<SE3>& last) {
+      return last ? (last->translation() - T_world_velo.translation()).norm() : 1e300;
+    };
+    const bool fuse_now = distance(last_fused) >= config.fusion_min_distance;
+    const bool visibility_only =
+        !fuse_now && fusion && std::min(distance(last_fused), distance(last_visibility)) >= config.visibility_min_distance;
+    if (!fuse_now && !visibility_only) return;
+    (fuse_now ? last_fused : last_visibility) = T_world_velo;
+    auto raw_copy = std::make_shared<PointCloud>(raw);
+    auto cleaned_copy = fuse_now ? std::make_shared<PointCloud>(cleaned) : nullptr;
     worker->submit([this, cleaned_copy, raw_copy, T_world_velo, frame] {
       Stopwatch w;
-      if (fusion) {
-        fusion->insert(*cleaned_copy, T_world_velo);
+      if (fusion && cleaned_copy) {
+        fusion->insert(*cleaned_copy, T_world_velo, raw_copy.get());
         std::lock_guard<std::mutex> lock(background_mutex);
         background.add("fusion", w.elapsedMs());
+      } else if (fusion) {
+        fusion->addVisibilityScan(*raw_copy, T_world_velo);
+        std::lock_guard<std::mutex> lock(background_mutex);
+        background.add("visibility_scan", w.elapsedMs());
       }
-      if (raw_copy) scan_sink(frame, *raw_copy, T_world_velo);
+      if (cleaned_copy && scan_sink) scan_sink(frame, *raw_copy, T_world_velo);
     });
   }
 

@@ -3,7 +3,8 @@
 //   DIR/map_cleaned.pcd, DIR/map_cleaned.ply  cleaned point map (world frame)
 //   DIR/map_accumulated.pcd                   the map before the OctoMap step (optional)
 //   DIR/octomap.bt                            the octree (OctoMap binary)
-//   DIR/removed_points.pcd                    every point the dynamic filter removed (world)
+//   DIR/removed_points.pcd                    every point the dynamic filter or the map's
+//                                             visibility check removed (world)
 //   DIR/map_topview.png                       top view, removed points in red
 //   DIR/pcd/NNNNNN.pcd                        per-keyframe world-frame scans in the
 //                                             DynamicMap_Benchmark layout (binary PCD, fields
@@ -37,6 +38,7 @@ struct MapExportConfig {
 
 struct MapExportSummary {
   size_t cleaned_points = 0, accumulated_points = 0, removed_points = 0;
+  size_t visibility_removed_points = 0;  // of removed_points: seen through by stored scans
 };
 
 /// File names inside the output directory.
@@ -63,7 +65,8 @@ class MapExporter {
   /// Writes dir/pcd/NNNNNN.pcd: the scan (sensor frame) transformed by T_world_sensor, with the
   /// pose in VIEWPOINT. Returns the path.
   std::string writeKeyframeScan(size_t frame, const PointCloud& scan_sensor, const SE3& T_world_sensor) const;
-  /// Writes the map files from the fusion state and the removed points (world frame).
+  /// Writes the map files from the fusion state (MapFusion::clean()) and the removed points
+  /// (world frame; the visibility check's removed points are added).
   MapExportSummary writeMaps(const MapFusion& fusion, const PointCloud& removed_world) const;
 
   const std::string& directory() const { return dir_; }

@@ -4,10 +4,13 @@
 // leaves they cross as free and their endpoints as occupied (log-odds, Eq. 2 of the paper, with
 // clamping, Eq. 3), so space that a moving car occupied in one scan is carved free by later
 // scans that see through it. Alongside, an accumulated point map (centroids on a finer voxel
-// grid) is kept; the cleaned map is the part of it whose octree leaf is occupied at the end.
+// grid) is kept; the cleaned map is the part of it whose octree leaf is occupied at the end, less
+// the non-ground points that stored scans saw through (visibility_check.hpp: ray carving only
+// frees space that later scans cross, the visibility check works both ways in time).
 #include <riw/core/point_cloud.hpp>
 #include <riw/core/se3.hpp>
 #include <riw/slam/dynamic/ground.hpp>
+#include <riw/slam/map/visibility_check.hpp>
 
 #include <memory>
 #include <optional>
@@ -43,8 +46,11 @@ struct MapFusionConfig {
   /// "OctoMap w/ ground" variant). Only insert() classifies; insertWorld() takes flags.
   bool ground_without_rays = true;
   GroundConfig ground;          // section "ground"
+  /// Range images of the fused scans (and of addVisibilityScan's); cleanedMap() removes the
+  /// points they saw through when enabled.
+  VisibilityConfig visibility;  // section "visibility"
 
-  /// Keys as the fields above; "ground" is a sub-section.
+  /// Keys as the fields above; "ground" and "visibility" are sub-sections.
   void read(ConfigReader& section);
 };
 
@@ -56,6 +62,14 @@ struct FusionInsertStats {
   double ms = 0;
 };
 
+/// The accumulated map split by the cleaning steps (each point in exactly one cloud).
+struct MapCleaning {
+  PointCloud cleaned;             // kept by OctoMap and by the visibility check
+  PointCloud octomap_removed;     // leaf free or unknown at the end
+  PointCloud visibility_removed;  // occupied, but seen through by the stored scans
+  VisibilityStats visibility;
+};
+
 class MapFusion {
  public:
   explicit MapFusion(const MapFusionConfig& config = {});
@@ -63,17 +77,34 @@ class MapFusion {
   MapFusion(MapFusion&&) noexcept;
   MapFusion& operator=(MapFusion&&) noexcept;
 
-  /// Fuses one cleaned keyframe scan given in the sensor frame (z up) at pose T_world_sensor.
-  FusionInsertStats insert(const PointCloud& scan_sensor, const SE3& T_world_sensor);
+  /// Fuses one cleaned keyframe scan given in the sensor frame (z up) at pose T_world_sensor and
+  /// stores the range image of `visibility_scan` (sensor frame, same pose; null = scan_sensor).
+  /// Pass the raw scan there: the points the dynamic filter removed are real returns, and holes
+  /// where they were would let the background behind a removed car "see through" static points.
+  FusionInsertStats insert(const PointCloud& scan_sensor, const SE3& T_world_sensor,
+                           const PointCloud* visibility_scan = nullptr);
   /// Fuses points already in the world frame seen from `origin`; `ground` (empty, or one flag
-  /// per point) marks points updated as occupied without rays.
+  /// per point) marks points updated as occupied without rays and exempt from the visibility
+  /// check. The range image is stored with the world axes as sensor axes.
   FusionInsertStats insertWorld(const PointCloud& scan_world, const Eigen::Vector3d& origin,
                                 const std::vector<uint8_t>& ground = {});
+  /// Stores only the range image of a scan (sensor frame; raw, as insert's visibility_scan) for
+  /// the visibility check: no octree update, no map points (~250 KB and a few ms a scan), for
+  /// keyframes between the fused ones. No-op when visibility is disabled. Like insert(), not
+  /// thread-safe: call it from the thread that inserts.
+  void addVisibilityScan(const PointCloud& scan_sensor, const SE3& T_world_sensor);
 
   /// Everything inserted, one centroid per map voxel (intensity averaged).
   PointCloud accumulatedMap() const;
-  /// The accumulated points whose octree leaf is occupied now.
+  /// The accumulated map split by the cleaning steps (OctoMap, then visibility when enabled).
+  MapCleaning clean() const;
+  /// clean().cleaned: the accumulated points whose octree leaf is occupied now and, with
+  /// visibility.enabled, that no stored scans saw through.
   PointCloud cleanedMap() const;
+  /// The accumulated points whose octree leaf is occupied now (OctoMap step only).
+  PointCloud octomapCleanedMap() const;
+  /// clean().visibility_removed (empty when visibility is disabled).
+  PointCloud visibilityRemoved() const;
   /// Occupancy probability of the leaf containing p (nullopt when never observed).
   std::optional<double> occupancy(const Eigen::Vector3d& p) const;
   bool isOccupied(const Eigen::Vector3d& p) const;
@@ -81,7 +112,11 @@ class MapFusion {
   /// Writes the octree as an OctoMap binary (.bt) file, atomically.
   void writeOctree(const std::string& path) const;
   const octomap::OcTree& octree() const;
+  /// The stored range images and the see-through test.
+  const VisibilityCheck& visibility() const;
   size_t numScans() const;
+  /// Range images stored for the visibility check (fused scans + addVisibilityScan's).
+  size_t numVisibilityScans() const;
   const MapFusionConfig& config() const;
 
  private:

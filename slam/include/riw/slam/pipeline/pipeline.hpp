@@ -39,10 +39,19 @@ struct PipelineConfig {
   visual::DirectTrackerConfig visual;        // section "visual"
   visual::KeyframeSelectorConfig keyframes;  // section "keyframes"
   DynamicFilterConfig dynamic;               // section "dynamic"
-  MapFusionConfig fusion;                    // section "fusion"
+  /// Section "fusion". The pipeline casts one ray per 1 m cell of endpoints (every leaf is still
+  /// a hit): 154 instead of 317 ms a scan on the 400-frame urban run, the same SA/DA on the foggy
+  /// jam (the visibility check does most of the carving), and fusion keeps up on 2 cores.
+  MapFusionConfig fusion = [] {
+    MapFusionConfig f;
+    f.ray_voxel = 1.0;
+    return f;
+  }();
   bool fuse_map = true;            // OctoMap fusion of keyframes
   double fusion_min_distance = 6.0;  // m; a keyframe is fused when this far from the last fused one
                                      // (fusion costs ~150 ms a scan: it must keep up on 2 cores)
+  double visibility_min_distance = 2.0;  // m; keyframes between fused ones add a range image for
+                                         // the map's visibility check (~4 ms each) this often
   bool window_refinement = true;   // sliding-window photometric refinement of every frame
   int max_segmentation_lag = 2;    // frames a keyframe may wait for its masks before tracking waits
   /// Oracle only: also flag labelled moving points outside the camera's view (a 360-degree
@@ -53,9 +62,9 @@ struct PipelineConfig {
   /// photometric tracking locked onto cars moving with us (stop-and-go traffic).
   double hypothesis_disagreement_m = 0.15;
 
-  /// Reads keys mode, fuse_map, window_refinement, max_segmentation_lag, oracle_full_scan,
-  /// hypothesis_disagreement_m and the
-  /// sections above. The caller calls finish() on the root reader.
+  /// Reads keys mode, fuse_map, fusion_min_distance, visibility_min_distance, window_refinement,
+  /// max_segmentation_lag, oracle_full_scan, hypothesis_disagreement_m and the sections above.
+  /// The caller calls finish() on the root reader.
   static PipelineConfig fromConfig(ConfigReader& root);
 };
 

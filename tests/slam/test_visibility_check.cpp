@@ -1,0 +1,173 @@
+// VisibilityCheck / MapFusion's visibility step: a box that moved away after the first scan and a
+// box that appears only in the last scan (which ray carving cannot free: no later scan crosses it)
+// are both removed because the other scan saw through them, while the wall and the road stay.
+#include <riw/core/config.hpp>
+#include <riw/core/error.hpp>
+#include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/map/range_image.hpp>
+#include <riw/slam/map/visibility_check.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <optional>
+
+namespace riw::slam {
+namespace {
+
+struct Box {
+  Eigen::Vector3f lo, hi;
+  bool contains(const Eigen::Vector3f& p, float pad) const {
+    return (p.array() >= lo.array() - pad).all() && (p.array() <= hi.array() + pad).all();
+  }
+};
+
+// Ray/box entry distance (slab method), nullopt on a miss.
+std::optional<float> hitBox(const Eigen::Vector3f& o, const Eigen::Vector3f& d, const Box& b) {
+  float t0 = 0.f, t1 = std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const float inv = 1.f / d[k];
+    float a = (b.lo[k] - o[k]) * inv, c = (b.hi[k] - o[k]) * inv;
+    if (a > c) std::swap(a, c);
+    t0 = std::max(t0, a), t1 = std::min(t1, c);
+  }
+  if (t0 > t1 || t0 <= 0.f) return std::nullopt;
+  return t0;
+}
+
+// An HDL-64E-like scan (64 beams from +2 to -24.8 deg, 0.17 deg azimuth) of the road z = 0 and
+// the boxes, from a sensor 1.73 m above the road at (x, 0); returned in the sensor frame.
+PointCloud castScan(float x, const std::vector<Box>& boxes) {
+  const Eigen::Vector3f o(x, 0.f, 1.73f);
+  PointCloud scan;
+  for (int beam = 0; beam < 64; ++beam) {
+    const float el = static_cast<float>((2.0 - beam * 26.8 / 63) * M_PI / 180);
+    for (float az = -180.f; az < 180.f; az += 0.17f) {
+      const float a = static_cast<float>(az * M_PI / 180);
+      const Eigen::Vector3f d(std::cos(el) * std::cos(a), std::cos(el) * std::sin(a), std::sin(el));
+      float t = d.z() < 0.f ? -o.z() / d.z() : std::numeric_limits<float>::infinity();
+      for (const Box& b : boxes)
+        if (const auto h = hitBox(o, d, b)) t = std::min(t, *h);
+      if (t < 80.f) scan.push(t * d, 1.f);
+    }
+  }
+  return scan;
+}
+
+const Box kWall{{30.f, -15.f, 0.f}, {30.5f, 15.f, 5.f}};
+const Box kMovedAway{{10.f, 2.f, 0.f}, {14.f, 4.f, 1.5f}};  // scan 1 only
+const Box kAppears{{13.f, -4.f, 0.f}, {17.f, -2.f, 1.5f}};  // last scan only
+
+SE3 poseAt(float x) { return SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0.0, 1.73)); }
+
+// Box points above the ground band (the lowest 0.25 m are classified ground and kept untested,
+// and within one pixel of the road a see-through test cannot tell them from it), box points in
+// the band, and the rest (road, wall).
+struct Counts {
+  size_t moved = 0, appears = 0, band = 0, still = 0;
+};
+Counts count(const PointCloud& map) {
+  Counts c;
+  for (const Eigen::Vector3f& p : map.xyz) {
+    const bool on_box = (kMovedAway.contains(p, 0.1f) || kAppears.contains(p, 0.1f)) && p.z() > 0.03f;
+    if (on_box && p.z() < 0.3f) ++c.band;
+    else if (on_box) ++(kMovedAway.contains(p, 0.1f) ? c.moved : c.appears);
+    else ++c.still;
+  }
+  return c;
+}
+
+TEST(RangeImage, KeepsTheNearestReturnAndLooksAroundThePixel) {
+  SphericalRangeImage image;
+  EXPECT_EQ(image.width(), 1800);
+  EXPECT_EQ(image.height(), 70);
+  image.add({10.f, 0.f, 0.f});
+  image.add({20.f, 0.f, 0.f});  // same direction, farther: the pixel keeps 10 m
+  const auto px = image.project({5.f, 0.f, 0.f});
+  ASSERT_TRUE(px);
+  EXPECT_FLOAT_EQ(px->range, 5.f);
+  EXPECT_NEAR(*image.minRangeAround(px->row, px->col, 0), 10.f, 0.01f);
+  EXPECT_NEAR(*image.minRangeAround(px->row, (px->col + 1) % image.width(), 1), 10.f, 0.01f);
+  EXPECT_FALSE(image.minRangeAround(px->row, (px->col + 2) % image.width(), 1));
+  EXPECT_FALSE(image.project({1.f, 0.f, 1.f}));  // 45 deg up: outside the elevation span
+  for (float a = -3.14f; a < 3.14f; a += 0.01f)
+    EXPECT_NEAR(fastAtan2(std::sin(a), std::cos(a)), a, 2e-5f) << a;
+}
+
+TEST(VisibilityCheck, MovedAndAppearingBoxesAreRemovedTheStaticSceneIsKept) {
+  MapFusion fusion;  // defaults: visibility enabled
+  fusion.insert(castScan(0.f, {kWall, kMovedAway}), poseAt(0.f));
+  fusion.insert(castScan(3.f, {kWall, kAppears}), poseAt(3.f));
+  EXPECT_EQ(fusion.numVisibilityScans(), 2u);
+
+  const Counts all = count(fusion.accumulatedMap());
+  ASSERT_GT(all.moved, 300u);
+  ASSERT_GT(all.appears, 300u);
+  ASSERT_GT(all.still, 20000u);
+  // Ray carving: one later scan does not free the moved box, and nothing frees the new one.
+  const Counts octomap = count(fusion.octomapCleanedMap());
+  EXPECT_GT(octomap.moved, all.moved / 2);
+  EXPECT_EQ(octomap.appears, all.appears);
+
+  const MapCleaning cleaning = fusion.clean();
+  const Counts kept = count(cleaning.cleaned);
+  const Counts removed = count(cleaning.visibility_removed);
+  EXPECT_LE(kept.moved, all.moved / 50) << kept.moved << " of " << all.moved;
+  EXPECT_LE(kept.appears, all.appears / 50) << kept.appears << " of " << all.appears;
+  EXPECT_GE(kept.still, octomap.still * 998 / 1000) << kept.still << " of " << octomap.still;
+  EXPECT_LE(kept.band, all.band) << "the ground band is kept";
+  EXPECT_EQ(removed.appears + kept.appears, octomap.appears);
+  EXPECT_EQ(cleaning.visibility.removed, cleaning.visibility_removed.size());
+  EXPECT_EQ(fusion.cleanedMap().size(), cleaning.cleaned.size());
+  EXPECT_EQ(fusion.visibilityRemoved().size(), cleaning.visibility_removed.size());
+}
+
+TEST(VisibilityCheck, RangeImagesOfUnfusedScansAlsoSeeThrough) {
+  // The appearing box is fused with scan 2 only; scan 1 is stored as a range image only.
+  MapFusion fusion;
+  fusion.addVisibilityScan(castScan(0.f, {kWall}), poseAt(0.f));
+  fusion.insert(castScan(3.f, {kWall, kAppears}), poseAt(3.f));
+  EXPECT_EQ(fusion.numScans(), 1u);
+  EXPECT_EQ(fusion.numVisibilityScans(), 2u);
+  const Counts all = count(fusion.accumulatedMap());
+  const Counts kept = count(fusion.cleanedMap());
+  EXPECT_LE(kept.appears, all.appears / 50);
+  EXPECT_GE(kept.still, all.still * 998 / 1000);
+}
+
+TEST(VisibilityCheck, DisabledOrTooFewSeeThroughScansKeepsTheBox) {
+  MapFusionConfig off;
+  off.visibility.enabled = false;
+  MapFusionConfig strict;
+  strict.visibility.min_see_through = 2;
+  MapFusion a(off), b(strict);
+  for (MapFusion* f : {&a, &b}) {
+    f->insert(castScan(0.f, {kWall}), poseAt(0.f));
+    f->insert(castScan(3.f, {kWall, kAppears}), poseAt(3.f));
+  }
+  EXPECT_EQ(a.numVisibilityScans(), 0u);
+  EXPECT_TRUE(a.visibilityRemoved().empty());
+  EXPECT_EQ(a.cleanedMap().size(), a.octomapCleanedMap().size());
+  EXPECT_EQ(count(b.cleanedMap()).appears, count(b.octomapCleanedMap()).appears);
+}
+
+TEST(VisibilityCheck, ConfigKeysAreReadAndChecked) {
+  ConfigReader r = ConfigReader::fromString(
+      "visibility: {enabled: false, azimuth_step_deg: 0.3, half_window: 2, margin: 0.7, min_see_through: 3}\n");
+  MapFusionConfig c;
+  c.read(r);
+  r.finish();
+  EXPECT_FALSE(c.visibility.enabled);
+  EXPECT_DOUBLE_EQ(c.visibility.image.azimuth_step_deg, 0.3);
+  EXPECT_EQ(c.visibility.half_window, 2);
+  EXPECT_DOUBLE_EQ(c.visibility.margin, 0.7);
+  EXPECT_EQ(c.visibility.min_see_through, 3);
+  ConfigReader bad = ConfigReader::fromString("visibility: {margins: 1}\n");
+  MapFusionConfig d;
+  d.read(bad);
+  EXPECT_THROW(bad.finish(), Error);
+}
+
+}  // namespace
+}  // namespace riw::slam
