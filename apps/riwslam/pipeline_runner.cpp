@@ -72,6 +72,33 @@ cv::Mat renderMaskOverlay(const cv::Mat& image, const InstanceMasks& masks) {
 }
 
 namespace {
+nlohmann::json statsJson(std::vector<double> samples) {
+  const SampleStats s = computeStats(std::move(samples));
+  return {{"mean", s.mean}, {"median", s.median}, {"max", s.max}, {"min", s.min}};
+}
+
+/// Lidar mode: features, matches and iterations per frame, converged / skipped frames and the
+/// labelled moving points the oracle dropped.
+nlohmann::json lidarSummary(const slam::Pipeline& p) {
+  std::vector<double> edges, planes, iterations, matches;
+  size_t converged = 0, skipped = 0, dynamic = 0;
+  for (const auto& f : p.frameReports()) {
+    if (!f.lidar) continue;
+    const auto& r = *f.lidar;
+    if (!r.skipped) {
+      edges.push_back(static_cast<double>(r.edges));
+      planes.push_back(static_cast<double>(r.planes));
+      iterations.push_back(r.iterations);
+      matches.push_back(r.edge_matches + r.plane_matches);
+    }
+    converged += r.converged, skipped += r.skipped, dynamic += r.dynamic_points;
+  }
+  return {{"edges_per_frame", statsJson(edges)},   {"planes_per_frame", statsJson(planes)},
+          {"matches_per_frame", statsJson(matches)}, {"iterations", statsJson(iterations)},
+          {"converged_frames", converged},           {"skipped_frames", skipped},
+          {"dynamic_points_dropped", dynamic}};
+}
+
 nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p, const KittiSequence& seq,
                            size_t first, double wall_s, const StageTimings& load) {
   nlohmann::json keyframes = nlohmann::json::array();
@@ -96,16 +123,25 @@ nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p,
   size_t tracking_failures = 0;
   for (const auto& f : p.frameReports()) {
     tracking_failures += f.tracking_ok ? 0 : 1;
-    per_frame.push_back({{"frame", first + f.frame},
-                         {"keyframe", f.keyframe},
-                         {"tracking_ok", f.tracking_ok},
-                         {"visible_ratio", f.visible_ratio},
-                         {"inliers", f.inliers}});
+    nlohmann::json j = {{"frame", first + f.frame}, {"keyframe", f.keyframe}};
+    if (f.lidar) {
+      const auto& r = *f.lidar;
+      double total_ms = 0;
+      for (const auto& [stage, ms] : r.timings_ms)
+        if (stage == "total") total_ms = ms;
+      j.update({{"edges", r.edges}, {"planes", r.planes}, {"matches", r.edge_matches + r.plane_matches},
+                {"iterations", r.iterations}, {"converged", r.converged}, {"skipped", r.skipped}, {"total_ms", total_ms}});
+    } else {
+      j.update({{"tracking_ok", f.tracking_ok}, {"visible_ratio", f.visible_ratio}, {"inliers", f.inliers}});
+    }
+    per_frame.push_back(std::move(j));
   }
+  nlohmann::json warnings = nlohmann::json::array();
+  for (const auto& w : p.warnings()) warnings.push_back({{"frame", first + w.frame}, {"message", w.message}});
   nlohmann::json timing = p.timings().toJson();
   timing.update(load.toJson());  // adds "load"
   const double n = static_cast<double>(p.numFrames());
-  return {{"sequence", seq.directory()},
+  nlohmann::json report = {{"sequence", seq.directory()},
           {"mode", o.mode},
           {"segmenter", o.segmenter},
           {"config", o.config},
@@ -120,15 +156,18 @@ nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p,
           {"background_timing_ms", p.backgroundTimings().toJson()},
           {"dynamic_points", {{"mask_removed", mask_removed}, {"cluster_removed", cluster_removed}, {"labelled", labelled}}},
           {"tracking_failures", tracking_failures},
-          {"warnings", p.warnings()},
+          {"warnings", warnings},
           {"per_keyframe", keyframes},
           {"per_frame", per_frame}};
+  if (!p.frameReports().empty() && p.frameReports().front().lidar) report.update(lidarSummary(p));
+  return report;
 }
 }  // namespace
 
 PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
   const KittiSequence seq = KittiSequence::open(o.sequence);
-  const slam::PipelineConfig config = loadPipelineConfig(o.config, o.mode);
+  slam::PipelineConfig config = loadPipelineConfig(o.config, o.mode);
+  if (o.map_out.empty()) config.fuse_map = false;  // nobody reads the map: no fusion work
   const bool visual = config.mode == slam::PipelineMode::kVisualLidar;
   const SegmenterRegistry registry = makeSegmenterRegistry();
   std::unique_ptr<MotionSegmenter> segmenter = registry.create(o.segmenter, parseSegmenterOptions(o.segmenter_options));

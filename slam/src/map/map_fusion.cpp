@@ -3,6 +3,8 @@
 #include <riw/core/error.hpp>
 #include <riw/core/timing.hpp>
 #include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/map/map_ground_height.hpp>
+#include <riw/slam/map/removal_propagation.hpp>
 #include <riw/slam/map/voxel_grid.hpp>
 
 #include <octomap/OcTree.h>
@@ -198,12 +200,32 @@ MapCleaning MapFusion::clean() const {
   std::vector<uint8_t> occupied(all.size());
   for (size_t i = 0; i < all.size(); ++i) occupied[i] = isOccupied(all.xyz[i].cast<double>());
   std::vector<uint8_t> dynamic;
-  if (s_->config.visibility.enabled) {
-    // Test the occupied non-ground points only (ground: grazing rays, see VisibilityConfig).
-    std::vector<uint8_t> skip(all.size());
-    for (size_t i = 0; i < all.size(); ++i)
-      skip[i] = !occupied[i] || (!s_->config.visibility.test_ground && s_->isGroundVoxel(i));
+  const VisibilityConfig& vc = s_->config.visibility;
+  if (vc.enabled) {
+    // Test the occupied non-ground points only (ground: grazing rays, see VisibilityConfig);
+    // with ground_exempt_height, ground means ground-classified and low above the map's ground.
+    const bool strict = vc.ground_exempt_height > 0 || vc.propagate_max_drop > 0;
+    std::vector<float> height(strict ? all.size() : 0);
+    if (strict) {
+      const MapGroundHeight ground(all.xyz, vc.ground_cell, vc.ground_window_cells);
+      for (size_t i = 0; i < all.size(); ++i) height[i] = ground.heightAbove(all.xyz[i]);
+    }
+    const float exempt_height = static_cast<float>(vc.ground_exempt_height);
+    std::vector<uint8_t> exempt(all.size()), skip(all.size());
+    for (size_t i = 0; i < all.size(); ++i) {
+      exempt[i] = !vc.test_ground && s_->isGroundVoxel(i) && (!(exempt_height > 0) || height[i] < exempt_height);
+      skip[i] = !occupied[i] || exempt[i];
+    }
     dynamic = s_->visibility.dynamicFlags(all.xyz, skip, &out.visibility);
+    if (vc.propagate_max_drop > 0) {
+      Stopwatch watch;
+      const float max_height = static_cast<float>(vc.propagate_max_height);
+      std::vector<uint8_t> eligible(all.size());
+      for (size_t i = 0; i < all.size(); ++i) eligible[i] = !skip[i] && height[i] < max_height;
+      out.visibility.propagated = propagateRemovalDown(
+          all.xyz, eligible, dynamic, {s_->config.map_voxel, vc.propagate_max_drop, vc.propagate_radius_cells});
+      out.visibility.ms += watch.elapsedMs();
+    }
   }
   for (size_t i = 0; i < all.size(); ++i) {
     PointCloud& to = !occupied[i] ? out.octomap_removed : (!dynamic.empty() && dynamic[i]) ? out.visibility_removed

@@ -24,7 +24,13 @@ void VisibilityConfig::read(ConfigReader& section) {
       .get("margin_ratio", margin_ratio, 0.0, 1.0)
       .get("min_see_through", min_see_through, 1, 1000)
       .get("min_see_through_fraction", min_see_through_fraction, 0.0, 1.0)
-      .get("test_ground", test_ground);
+      .get("test_ground", test_ground)
+      .get("ground_exempt_height", ground_exempt_height, 0.0, 5.0)
+      .get("ground_cell", ground_cell, 0.05, 10.0)
+      .get("ground_window_cells", ground_window_cells, 0, 20)
+      .get("propagate_max_drop", propagate_max_drop, 0.0, 5.0)
+      .get("propagate_radius_cells", propagate_radius_cells, 0, 5)
+      .get("propagate_max_height", propagate_max_height, 0.0, 10.0);
 }
 
 VisibilityCheck::VisibilityCheck(const VisibilityConfig& config) : config_(config) {

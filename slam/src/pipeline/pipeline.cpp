@@ -7,6 +7,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <deque>
 #include <limits>
 #include <map>
@@ -35,6 +36,7 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
   root.get("oracle_full_scan", c.oracle_full_scan);
   root.get("hypothesis_disagreement_m", c.hypothesis_disagreement_m, 0.0, 1000.0);
+  root.get("keyframe_plane_voxel", c.keyframe_plane_voxel, 0.0, 10.0);
   c.lidar = lidar::LidarOdometryConfig::fromConfig(root.section("lidar"));
   ConfigReader visual = root.section("visual");
   c.visual.read(visual);
@@ -48,6 +50,13 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
 }
 
 namespace {
+/// LiDAR registers only keyframes in visual-lidar mode: it can afford denser planar features.
+lidar::LidarOdometryConfig lidarConfigFor(const PipelineConfig& c) {
+  lidar::LidarOdometryConfig l = c.lidar;
+  if (c.mode == PipelineMode::kVisualLidar && c.keyframe_plane_voxel > 0) l.plane_voxel = c.keyframe_plane_voxel;
+  return l;
+}
+
 /// Splits a scan by its dynamic flags (no flags: everything is static).
 void splitByDynamic(const PointCloud& scan, PointCloud& kept, PointCloud& removed) {
   for (size_t i = 0; i < scan.size(); ++i) {
@@ -71,7 +80,7 @@ struct Pipeline::Impl {
   cv::Size image_size;
   SE3 T_cam2_velo, T_velo_cam2;
   lidar::LidarOdometry lidar;
-  DynamicFilter dynamic;
+  std::optional<DynamicFilter> dynamic;  // visual-lidar mode (it needs the image size)
   std::unique_ptr<visual::DirectTracker> tracker;
   visual::KeyframeSelector selector;
   std::unique_ptr<AsyncSegmenter> segmenter;
@@ -113,7 +122,8 @@ struct Pipeline::Impl {
 
   Impl(const PipelineConfig& c, const KittiCalibration& k, cv::Size size, std::unique_ptr<MotionSegmenter> seg)
       : config(c), calib(k), image_size(size), T_cam2_velo(k.T_cam_velo(2)), T_velo_cam2(T_cam2_velo.inverse()),
-        lidar(c.lidar), dynamic(c.dynamic, k, size), selector(c.keyframes) {
+        lidar(lidarConfigFor(c)), selector(c.keyframes) {
+    if (config.mode == PipelineMode::kVisualLidar) dynamic.emplace(c.dynamic, k, size);
     if (seg) {
       oracle = seg->name() == "oracle";
       if (seg->name() != "none") segmenter = std::make_unique<AsyncSegmenter>(std::move(seg));
@@ -173,10 +183,12 @@ struct Pipeline::Impl {
       ScopedStage s(timings, "lidar_odometry");
       r = lidar.process(f.scan);
     }
+    for (const auto& [stage, ms] : r.timings_ms) timings.add(stage, ms);
     keyframe_pose[f.index] = r.pose;
     frame_order.push_back(f.index);
     fr.keyframe = r.keyframe;
     fr.warning = r.warning;
+    fr.lidar = r;
     if (r.keyframe) {
       PointCloud cleaned, removed;
       splitByDynamic(f.scan, cleaned, removed);
@@ -206,7 +218,7 @@ struct Pipeline::Impl {
     DynamicFilterResult filtered;
     {
       ScopedStage s(timings, "dynamic_filter");
-      filtered = dynamic.filter(scan, masks);
+      filtered = dynamic->filter(scan, masks);
       markDynamic(scan, filtered);
       if (oracle && config.oracle_full_scan) kr.labelled_dynamic = lidar::markMovingFromLabels(scan);
     }
@@ -433,7 +445,8 @@ void Pipeline::skipFrame(size_t index, const std::string& reason) {
   fr.warning = reason + ": constant-velocity prediction used";
   s.frame_order.push_back(index);
   if (s.config.mode == PipelineMode::kLidar) {
-    s.keyframe_pose[index] = s.lidar.skipFrame(reason).pose;
+    fr.lidar = s.lidar.skipFrame(reason);
+    s.keyframe_pose[index] = fr.lidar->pose;
   } else if (s.frame_order.size() == 1) {
     s.keyframe_pose[index] = SE3();
   } else {
@@ -478,12 +491,13 @@ const StageTimings& Pipeline::backgroundTimings() const { return impl_->backgrou
 const std::vector<FrameReport>& Pipeline::frameReports() const { return impl_->frames; }
 const std::vector<KeyframeReport>& Pipeline::keyframeReports() const { return impl_->keyframes; }
 
-std::vector<std::string> Pipeline::warnings() const {
-  std::vector<std::string> w;
+std::vector<PipelineWarning> Pipeline::warnings() const {
+  std::vector<PipelineWarning> w;
   for (const auto& f : impl_->frames)
-    if (!f.warning.empty()) w.push_back("frame " + std::to_string(f.frame) + ": " + f.warning);
+    if (!f.warning.empty()) w.push_back({f.frame, f.warning});
   for (const auto& k : impl_->keyframes)
-    if (!k.warning.empty()) w.push_back("keyframe " + std::to_string(k.frame) + ": " + k.warning);
+    if (!k.warning.empty()) w.push_back({k.frame, "keyframe: " + k.warning});
+  std::stable_sort(w.begin(), w.end(), [](const auto& a, const auto& b) { return a.frame < b.frame; });
   return w;
 }
 

@@ -34,6 +34,18 @@ struct VisibilityConfig {
   double min_see_through_fraction = 0.3;  // of the scans that saw it or through it (SA under
                                           // pose error; jam at GT poses: DA -0.05, SA +0.05 points)
   bool test_ground = false;      // ground voxels (grazing rays) are kept untested by default
+  // Strict ground test for the exemption (MapFusion::clean): > 0 exempts a ground-classified
+  // voxel only when it lies within this height of the map's local ground (map_ground_height.hpp),
+  // so wheels and bumpers 0.1-0.3 m above the road, classified ground per scan, are tested too.
+  double ground_exempt_height = 0.0;  // m; 0 = every ground-classified voxel is exempt
+  double ground_cell = 0.5;           // m, xy cell of the map's local ground height
+  int ground_window_cells = 2;        // its neighbourhood radius (cells)
+  // Downward propagation (removal_propagation.hpp): voxels up to propagate_max_drop below a
+  // removed one (radius propagate_radius_cells columns around it), at most propagate_max_height
+  // above the local ground and not strict ground, are removed too. 0 = off.
+  double propagate_max_drop = 0.0;    // m
+  int propagate_radius_cells = 0;
+  double propagate_max_height = 0.6;  // m
 
   /// Keys as the fields above (the image geometry inline).
   void read(ConfigReader& section);
@@ -43,7 +55,8 @@ struct VisibilityStats {
   size_t points = 0;       // given
   size_t tested = 0;       // not skipped
   size_t projections = 0;  // (point, scan) pairs projected
-  size_t removed = 0;
+  size_t removed = 0;     // seen through
+  size_t propagated = 0;  // removed below those (MapFusion::clean)
   double ms = 0;
 };
 

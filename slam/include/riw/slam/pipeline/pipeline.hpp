@@ -23,6 +23,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,10 @@ struct PipelineConfig {
                                      // (fusion costs ~150 ms a scan: it must keep up on 2 cores)
   double visibility_min_distance = 2.0;  // m; keyframes between fused ones add a range image for
                                          // the map's visibility check (~4 ms each) this often
+  /// Visual-lidar mode: lidar.plane_voxel of the keyframe registration (0 = lidar.plane_voxel).
+  /// LiDAR runs on keyframes only (~40 % of the frames), so it affords denser planes than lidar
+  /// mode's 1.0 m: 400-frame static urban t_err 0.066 % -> 0.042 % (lidar mode: 0.050 %).
+  double keyframe_plane_voxel = 0.7;
   bool window_refinement = true;   // sliding-window photometric refinement of every frame
   int max_segmentation_lag = 2;    // frames a keyframe may wait for its masks before tracking waits
   /// Oracle only: also flag labelled moving points outside the camera's view (a 360-degree
@@ -63,7 +68,8 @@ struct PipelineConfig {
   double hypothesis_disagreement_m = 0.15;
 
   /// Reads keys mode, fuse_map, fusion_min_distance, visibility_min_distance, window_refinement,
-  /// max_segmentation_lag, oracle_full_scan, hypothesis_disagreement_m and the sections above.
+  /// max_segmentation_lag, oracle_full_scan, hypothesis_disagreement_m, keyframe_plane_voxel and
+  /// the sections above.
   /// The caller calls finish() on the root reader.
   static PipelineConfig fromConfig(ConfigReader& root);
 };
@@ -88,6 +94,11 @@ struct KeyframeReport {
   std::string warning;
 };
 
+struct PipelineWarning {
+  size_t frame = 0;
+  std::string message;
+};
+
 struct FrameReport {
   size_t frame = 0;
   bool keyframe = false;
@@ -95,6 +106,7 @@ struct FrameReport {
   double visible_ratio = 0;
   size_t inliers = 0;
   std::string warning;
+  std::optional<lidar::LidarFrameResult> lidar;  // lidar mode: the frame's odometry result
 };
 
 /// Called for every keyframe once its masks were applied (for mask overlays).
@@ -126,7 +138,8 @@ class Pipeline {
   const StageTimings& backgroundTimings() const;  // segmentation + fusion (workers); valid after finish()
   const std::vector<FrameReport>& frameReports() const;
   const std::vector<KeyframeReport>& keyframeReports() const;
-  std::vector<std::string> warnings() const;
+  /// Frame and keyframe warnings, by frame.
+  std::vector<PipelineWarning> warnings() const;
 
   /// Valid after finish(); null when fuse_map is off.
   const MapFusion* fusion() const;
