@@ -118,9 +118,36 @@ TEST(VisibilityCheck, MovedAndAppearingBoxesAreRemovedTheStaticSceneIsKept) {
   EXPECT_GE(kept.still, octomap.still * 998 / 1000) << kept.still << " of " << octomap.still;
   EXPECT_LE(kept.band, all.band) << "the ground band is kept";
   EXPECT_EQ(removed.appears + kept.appears, octomap.appears);
-  EXPECT_EQ(cleaning.visibility.removed, cleaning.visibility_removed.size());
+  EXPECT_EQ(cleaning.visibility.removed + cleaning.visibility.propagated, cleaning.visibility_removed.size());
   EXPECT_EQ(fusion.cleanedMap().size(), cleaning.cleaned.size());
   EXPECT_EQ(fusion.visibilityRemoved().size(), cleaning.visibility_removed.size());
+}
+
+TEST(VisibilityCheck, StrictGroundTestAndPropagationRemoveTheBoxBottoms) {
+  // The lowest 0.25 m of the boxes are classified ground per scan and exempt without the strict
+  // ground test; with it (8 cm above the map's ground) and the downward propagation they go too.
+  MapFusionConfig c, p;
+  c.visibility.ground_exempt_height = 0.08;
+  c.visibility.propagate_max_drop = 0.5;
+  c.visibility.propagate_radius_cells = 1;
+  p.visibility.ground_exempt_height = 0;
+  p.visibility.propagate_max_drop = 0;
+  p.visibility.propagate_radius_cells = 0;
+  MapFusion plain(p), strict(c);
+  for (MapFusion* f : {&plain, &strict}) {
+    f->insert(castScan(0.f, {kWall, kMovedAway}), poseAt(0.f));
+    f->insert(castScan(3.f, {kWall, kAppears}), poseAt(3.f));
+  }
+  const Counts all = count(strict.accumulatedMap());
+  ASSERT_GT(all.band, 50u);
+  const MapCleaning before = plain.clean(), after = strict.clean();
+  const Counts kept_before = count(before.cleaned), kept = count(after.cleaned);
+  EXPECT_EQ(kept_before.band, 193u) << kept_before.band << " of " << all.band;
+  EXPECT_EQ(kept.band, 54u) << kept.band << " of " << all.band;
+  EXPECT_LE(kept.moved + kept.appears, kept_before.moved + kept_before.appears);
+  EXPECT_EQ(kept.still, kept_before.still);  // the road and the wall lose nothing
+  EXPECT_GT(after.visibility.propagated, 0u);
+  EXPECT_EQ(after.visibility.removed + after.visibility.propagated, after.visibility_removed.size());
 }
 
 TEST(VisibilityCheck, RangeImagesOfUnfusedScansAlsoSeeThrough) {
@@ -154,7 +181,9 @@ TEST(VisibilityCheck, DisabledOrTooFewSeeThroughScansKeepsTheBox) {
 
 TEST(VisibilityCheck, ConfigKeysAreReadAndChecked) {
   ConfigReader r = ConfigReader::fromString(
-      "visibility: {enabled: false, azimuth_step_deg: 0.3, half_window: 2, margin: 0.7, min_see_through: 3}\n");
+      "visibility: {enabled: false, azimuth_step_deg: 0.3, half_window: 2, margin: 0.7, min_see_through: 3,\n"
+      "             ground_exempt_height: 0.06, ground_cell: 0.4, ground_window_cells: 3, propagate_max_drop: 0.4,\n"
+      "             propagate_radius_cells: 1, propagate_max_height: 0.7}\n");
   MapFusionConfig c;
   c.read(r);
   r.finish();
@@ -163,6 +192,12 @@ TEST(VisibilityCheck, ConfigKeysAreReadAndChecked) {
   EXPECT_EQ(c.visibility.half_window, 2);
   EXPECT_DOUBLE_EQ(c.visibility.margin, 0.7);
   EXPECT_EQ(c.visibility.min_see_through, 3);
+  EXPECT_DOUBLE_EQ(c.visibility.ground_exempt_height, 0.06);
+  EXPECT_DOUBLE_EQ(c.visibility.ground_cell, 0.4);
+  EXPECT_EQ(c.visibility.ground_window_cells, 3);
+  EXPECT_DOUBLE_EQ(c.visibility.propagate_max_drop, 0.4);
+  EXPECT_EQ(c.visibility.propagate_radius_cells, 1);
+  EXPECT_DOUBLE_EQ(c.visibility.propagate_max_height, 0.7);
   ConfigReader bad = ConfigReader::fromString("visibility: {margins: 1}\n");
   MapFusionConfig d;
   d.read(bad);

@@ -37,14 +37,14 @@ struct VisibilityConfig {
   // Strict ground test for the exemption (MapFusion::clean): > 0 exempts a ground-classified
   // voxel only when it lies within this height of the map's local ground (map_ground_height.hpp),
   // so wheels and bumpers 0.1-0.3 m above the road, classified ground per scan, are tested too.
-  double ground_exempt_height = 0.0;  // m; 0 = every ground-classified voxel is exempt
+  double ground_exempt_height = 0.05; // m; 0 = every ground-classified voxel is exempt
   double ground_cell = 0.5;           // m, xy cell of the map's local ground height
   int ground_window_cells = 2;        // its neighbourhood radius (cells)
   // Downward propagation (removal_propagation.hpp): voxels up to propagate_max_drop below a
   // removed one (radius propagate_radius_cells columns around it), at most propagate_max_height
   // above the local ground and not strict ground, are removed too. 0 = off.
-  double propagate_max_drop = 0.0;    // m
-  int propagate_radius_cells = 0;
+  double propagate_max_drop = 0.5;    // m; 0 = off
+  int propagate_radius_cells = 1;
   double propagate_max_height = 0.6;  // m
 
   /// Keys as the fields above (the image geometry inline).
