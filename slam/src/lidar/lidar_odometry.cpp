@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <optional>
+#include <tuple>
 
 namespace riw::slam::lidar {
 namespace {
@@ -62,28 +63,38 @@ struct LidarOdometry::Impl {
            rotationAngle(moved.rotation()) * 180.0 / M_PI >= config.keyframe_angle_deg;
   }
 
-  /// Registration from several forward-motion hypotheses: each runs the coarse-to-fine gates
-  /// and two fine rounds; the one with the most inliers is refined to convergence.
-  RegistrationResult registerWithoutPrior(const FeatureSet& edges, const FeatureSet& planes, const SE3& from,
-                                          const DeskewModel& deskew) const {
-    std::vector<double> motions = config.initial_forward_motions;
-    if (motions.empty()) motions.push_back(0.0);
+  /// Registration from several starts: each runs two rounds (with the coarse-to-fine gates when
+  /// there is no prior), the one with the most inliers is refined to convergence. Returns the
+  /// winner's index too.
+  std::pair<RegistrationResult, size_t> registerFromStarts(const FeatureSet& edges, const FeatureSet& planes,
+                                                          const std::vector<SE3>& starts, bool has_prior,
+                                                          const DeskewModel& deskew) const {
     RegistrationConfig trial = config.registration;
     trial.max_iterations = std::min(trial.max_iterations, 2);
     RegistrationResult best;
+    size_t winner = 0;
     int rounds = 0;
-    for (size_t h = 0; h < motions.size(); ++h) {
-      const SE3 guess = from * SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(motions[h], 0, 0));
-      RegistrationResult reg = registerToMap(edges, planes, map, guess, false, deskew, trial);
+    for (size_t h = 0; h < starts.size(); ++h) {
+      RegistrationResult reg = registerToMap(edges, planes, map, starts[h], has_prior, deskew, trial);
       rounds += reg.iterations;
-      spdlog::debug("start {:.1f} m forward: at ({:.3f}, {:.3f}, {:.3f}), {} inliers of {} matches", motions[h],
-                    reg.pose.translation().x(), reg.pose.translation().y(), reg.pose.translation().z(), reg.inliers,
+      spdlog::debug("start {}: at ({:.3f}, {:.3f}, {:.3f}), {} inliers of {} matches", h, reg.pose.translation().x(),
+                    reg.pose.translation().y(), reg.pose.translation().z(), reg.inliers,
                     reg.edge_matches + reg.plane_matches);
-      if (h == 0 || reg.inliers > best.inliers) best = reg;
+      if (h == 0 || reg.inliers > best.inliers) best = reg, winner = h;
     }
     RegistrationResult refined = registerToMap(edges, planes, map, best.pose, true, deskew, config.registration);
     refined.iterations += rounds;
-    return refined;
+    return {refined, winner};
+  }
+
+  /// Without a motion prior: the forward-motion hypotheses of the config.
+  RegistrationResult registerWithoutPrior(const FeatureSet& edges, const FeatureSet& planes, const SE3& from,
+                                          const DeskewModel& deskew) const {
+    std::vector<SE3> starts;
+    for (double m : config.initial_forward_motions)
+      starts.push_back(from * SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(m, 0, 0)));
+    if (starts.empty()) starts.push_back(from);
+    return registerFromStarts(edges, planes, starts, false, deskew).first;
   }
 
   /// guess/previous_frame set: the initial guess comes from outside (visual odometry on the
@@ -147,20 +158,19 @@ struct LidarOdometry::Impl {
 
     const SE3 previous = previous_frame ? *previous_frame : poses.back();
     const DeskewModel deskew{config.deskew, previous, config.sweep.reference};
-    RegistrationResult reg = has_velocity || guess
-                                 ? registerToMap(edges, planes, map, r.prediction, true, deskew, config.registration)
-                                 : registerWithoutPrior(edges, planes, r.prediction, deskew);
-    for (const SE3& alternative : alternatives) {
-      // A second opinion on the initial guess (the pipeline's LiDAR-only prediction when the
-      // visual estimate disagrees with it): the registration with more inliers wins.
-      RegistrationResult other = registerToMap(edges, planes, map, alternative, true, deskew, config.registration);
-      spdlog::debug("frame {}: guess {} inliers, alternative {} inliers", r.index, reg.inliers, other.inliers);
-      if (other.usable && (!reg.usable || other.inliers > reg.inliers)) {
-        other.iterations += reg.iterations;
-        reg = other;
-        r.prediction = alternative;
-        r.used_alternative = true;
-      }
+    RegistrationResult reg;
+    if (!alternatives.empty() && (has_velocity || guess)) {
+      // Second opinions on the initial guess (the pipeline's LiDAR-only prediction when the
+      // visual estimate disagrees with it): the start that registers best wins.
+      std::vector<SE3> starts{r.prediction};
+      starts.insert(starts.end(), alternatives.begin(), alternatives.end());
+      size_t winner = 0;
+      std::tie(reg, winner) = registerFromStarts(edges, planes, starts, true, deskew);
+      r.used_alternative = winner > 0;
+      r.prediction = starts[winner];
+    } else {
+      reg = has_velocity || guess ? registerToMap(edges, planes, map, r.prediction, true, deskew, config.registration)
+                                  : registerWithoutPrior(edges, planes, r.prediction, deskew);
     }
     if (bootstrap_pending && reg.converged && config.deskew && !guess) {
       // The first motion is known now: deskew the first frame with it, re-seed the map, refine.

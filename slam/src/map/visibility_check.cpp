@@ -57,27 +57,33 @@ size_t VisibilityCheck::memoryBytes() const {
   return n;
 }
 
-PointVisibility VisibilityCheck::observe(const Eigen::Vector3f& p) const {
+VisibilityCheck::Verdict VisibilityCheck::observeScan(size_t k, const Eigen::Vector3f& p) const {
   const float min_r2 = static_cast<float>(config_.min_range * config_.min_range);
   const float max_r2 = static_cast<float>(config_.max_range * config_.max_range);
-  const float margin = static_cast<float>(config_.margin), ratio = static_cast<float>(config_.margin_ratio);
+  const StoredScan& s = scans_.at(k);
+  const Eigen::Vector3f d = p - s.origin;
+  const float r2 = d.squaredNorm();
+  if (r2 < min_r2 || r2 > max_r2) return Verdict::kNotCounted;
+  const std::optional<RangePixel> px = s.image.project(s.R_sensor_world * d);
+  if (!px) return Verdict::kNotCounted;
+  const std::optional<float> measured = s.image.minRangeAround(px->row, px->col, config_.half_window);
+  const float m = std::max(static_cast<float>(config_.margin), static_cast<float>(config_.margin_ratio) * px->range);
+  if (!measured) return Verdict::kNoReturn;
+  if (*measured > px->range + m) return Verdict::kThrough;
+  if (*measured >= px->range - m) return Verdict::kSeen;
+  return Verdict::kOccluded;
+}
+
+PointVisibility VisibilityCheck::observe(const Eigen::Vector3f& p) const {
   PointVisibility v;
-  for (const StoredScan& s : scans_) {
-    const Eigen::Vector3f d = p - s.origin;
-    const float r2 = d.squaredNorm();
-    if (r2 < min_r2 || r2 > max_r2) continue;
-    const std::optional<RangePixel> px = s.image.project(s.R_sensor_world * d);
-    if (!px) continue;
-    const std::optional<float> measured = s.image.minRangeAround(px->row, px->col, config_.half_window);
-    const float m = std::max(margin, ratio * px->range);
-    if (!measured)
-      ++v.no_return;
-    else if (*measured > px->range + m)
-      ++v.through;
-    else if (*measured >= px->range - m)
-      ++v.seen;
-    else
-      ++v.occluded;
+  for (size_t k = 0; k < scans_.size(); ++k) {
+    switch (observeScan(k, p)) {
+      case Verdict::kThrough: ++v.through; break;
+      case Verdict::kSeen: ++v.seen; break;
+      case Verdict::kOccluded: ++v.occluded; break;
+      case Verdict::kNoReturn: ++v.no_return; break;
+      case Verdict::kNotCounted: break;
+    }
   }
   return v;
 }

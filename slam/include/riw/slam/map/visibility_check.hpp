@@ -86,6 +86,9 @@ class VisibilityCheck {
   /// The scans' verdicts on one world point (scans beyond [min_range, max_range] or whose
   /// elevation span misses it are not counted).
   PointVisibility observe(const Eigen::Vector3f& p_world) const;
+  enum class Verdict : uint8_t { kNotCounted, kThrough, kSeen, kOccluded, kNoReturn };
+  /// Scan k's verdict on one world point (as counted by observe()).
+  Verdict observeScan(size_t k, const Eigen::Vector3f& p_world) const;
   /// The decision rule on a point's verdicts (min_see_through, min_see_through_fraction).
   bool isDynamic(const PointVisibility& v) const;
 

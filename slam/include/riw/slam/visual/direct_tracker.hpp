@@ -36,9 +36,10 @@ struct DirectTrackerConfig {
   int window_size = 3;            // keyframes kept for the sliding-window refinement
   int window_coarsest_level = 1;  // the refinement starts at the tracked pose: skip coarse levels
   /// track(image) rejects an estimate this far from the constant-velocity prediction (a car at
-  /// 10 Hz changes its motion by a few cm and a fraction of a degree per frame).
-  double max_prediction_deviation_m = 0.5;
-  double max_prediction_deviation_deg = 5.0;
+  /// 10 Hz changes its motion by a few cm and a fraction of a degree per frame; foggy jam seed 7,
+  /// oracle, RPE per frame: 0.5 m / 5 deg 18 cm, 0.25 m / 2 deg 6 cm).
+  double max_prediction_deviation_m = 0.25;
+  double max_prediction_deviation_deg = 2.0;
 
   /// Keys: pyramid_levels, window_size, window_coarsest_level, max_prediction_deviation_m,
   /// max_prediction_deviation_deg; sections depth, selection,
