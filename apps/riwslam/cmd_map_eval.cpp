@@ -2,16 +2,20 @@
 // the DynamicMap_Benchmark's definitions (see riw/slam/map/map_evaluation.hpp).
 //   riwslam map-eval --map MAP.pcd --sequence DIR/sequences/XX --poses POSES.txt
 //                    [--tolerance 0.05] [--voxel V] [--max-range 50] [--step N] [--frames N]
-//                    [--export-gt GT.pcd] [--json]
+//                    [--keyframes MAPS/pcd] [--export-gt GT.pcd] [--json]
+// The poses are KITTI camera-0 poses; the map is in the first frame's velodyne frame (as riwslam's maps
+// and the DynamicMap_Benchmark's). --keyframes scores against the scans the map was built from.
 #include <riw/core/error.hpp>
 #include <riw/core/log.hpp>
 #include <riw/core/progress.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/slam/map/map_evaluation.hpp>
+#include <riw/slam/map/map_exporter.hpp>
 #include <riw/slam/map/point_file_io.hpp>
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -25,7 +29,7 @@ namespace riw::app {
 namespace {
 
 struct MapEvalOptions {
-  std::string map, sequence, poses, export_gt;
+  std::string map, sequence, poses, export_gt, keyframes;
   double tolerance = 0.05;
   double voxel = -1;  // < 0: from the map's "# riwslam voxel_size" comment, else 0
   double max_range = 50.0;
@@ -80,14 +84,25 @@ int runMapEval(const MapEvalOptions& opt) {
   config.max_range = opt.max_range;
 
   const size_t last = opt.frames > 0 ? std::min(opt.frames, seq.size()) : seq.size();
+  std::vector<size_t> frames;
+  if (!opt.keyframes.empty()) {
+    if (!std::filesystem::is_directory(opt.keyframes))
+      throwFileError(opt.keyframes, 0, "not a directory (expected MAPS/pcd)");
+    frames = slam::MapLayout::scanFrames(opt.keyframes);
+    if (frames.empty()) throwFileError(opt.keyframes, 0, "no NNNNNN.pcd scans");
+  } else {
+    for (size_t i = 0; i < last; i += opt.step) frames.push_back(i);
+  }
   slam::GroundTruthMap gt(config);
   const SE3& Tr = seq.calibration().T_cam0_velo;
   FrameContent what;
   what.labels = true;
-  Progress progress("map-eval ground truth", (last + opt.step - 1) / opt.step);
-  for (size_t i = 0; i < last; i += opt.step) {
+  Progress progress("map-eval ground truth", frames.size());
+  for (const size_t i : frames) {
+    if (i >= seq.size()) throwFileError(opt.keyframes, 0, "frame " + std::to_string(i) + " is not in the sequence");
     const Frame frame = seq.load(i, what);
-    gt.addScan(frame.scan, seq.groundTruth()[i] * Tr);  // T_world_velo = T_world_cam0 * Tr
+    // riwslam's maps (and the DynamicMap_Benchmark's) live in the first frame's velodyne frame.
+    gt.addScan(frame.scan, slam::kittiVelodyneWorldPose(seq.groundTruth()[i], Tr));
     progress.tick();
   }
   progress.done();
@@ -165,6 +180,9 @@ Command addMapEvalCommand(CLI::App& root) {
       ->check(CLI::PositiveNumber);
   c.cli->add_option("--step", opt->step, "Use every N-th frame for the ground truth")->capture_default_str()->check(CLI::PositiveNumber);
   c.cli->add_option("--frames", opt->frames, "Use only the first N frames (0 = all)")->capture_default_str();
+  c.cli->add_option("--keyframes", opt->keyframes,
+                    "Use only the frames whose scans the map was built from: the NNNNNN.pcd names in this folder "
+                    "(riwslam run --map-out DIR writes DIR/pcd)");
   c.cli->add_option("--export-gt", opt->export_gt,
                     "Also write the ground-truth set as PCD (intensity 1 = dynamic, the benchmark's gt_cloud.pcd)");
   c.cli->add_flag("--json", opt->json, "Print JSON instead of the table");

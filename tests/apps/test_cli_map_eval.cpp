@@ -50,7 +50,8 @@ Sequence writeSequence(const TempDir& tmp) {
   std::vector<SE3> poses = {SE3(), SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1))};
   kitti::writePoses(s.poses, poses);
   for (size_t f = 0; f < poses.size(); ++f) {
-    const SE3 T_velo_world = (poses[f] * calib.T_cam0_velo).inverse();
+    // The map's world is the first frame's velodyne frame (riwslam's maps, the benchmark's).
+    const SE3 T_velo_world = (calib.T_cam0_velo.inverse() * poses[f] * calib.T_cam0_velo).inverse();
     PointCloud scan;
     std::vector<uint32_t> labels;
     for (int i = 0; i < 150; ++i) {

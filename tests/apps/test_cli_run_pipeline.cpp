@@ -78,8 +78,20 @@ TEST_F(CliRunPipeline, OracleMasksRemovePointsAndMapsAreWritten) {
     EXPECT_GT(fs::exists(maps + "/" + f) ? fs::file_size(maps + "/" + f) : 0u, 100u) << f;
   // The cleaned map scores against the labels with the poses it was built with.
   const auto e = runCli("map-eval --map " + maps + "/map_cleaned.pcd --sequence " + seq() + " --poses " +
-                        out("oracle.txt") + " --json");
+                        out("oracle.txt") + " --keyframes " + maps + "/pcd --json");
   ASSERT_EQ(e.exit_code, 0) << e.err;
+  // Against the scans the map was built from, at the run's poses (camera 0 -> velodyne world).
+  const auto scores = nlohmann::json::parse(e.out);
+  EXPECT_EQ(scores["frames_used"].get<size_t>(), static_cast<size_t>(std::distance(fs::directory_iterator(maps + "/pcd"),
+                                                                                    fs::directory_iterator())));
+  // Measured on these 30 frames (4 fused scans): SA 98.6 %, DA 79.7 %; before OctoMap and the
+  // visibility check (map_accumulated, masked points already out) DA is 63.5 %.
+  EXPECT_GT(scores["SA"].get<double>(), 97.0);
+  EXPECT_GT(scores["DA"].get<double>(), 70.0);
+  const auto raw = runCli("map-eval --map " + maps + "/map_accumulated.pcd --sequence " + seq() + " --poses " +
+                          out("oracle.txt") + " --keyframes " + maps + "/pcd --json");
+  ASSERT_EQ(raw.exit_code, 0) << raw.err;
+  EXPECT_GT(scores["DA"].get<double>(), nlohmann::json::parse(raw.out)["DA"].get<double>() + 10.0);
 }
 
 TEST_F(CliRunPipeline, TruncatedScanStopsWithPartialPosesOrIsSkipped) {

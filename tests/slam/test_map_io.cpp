@@ -208,6 +208,20 @@ TEST(BenchmarkExport, KeyframeScanHasTheDynamicMapBenchmarkLayout) {
   EXPECT_NEAR(back.viewpoint.quaternion().angularDistance(pose.quaternion()), 0, 1e-7);
 }
 
+TEST(BenchmarkExport, ANewRunReplacesTheScansOfThePreviousOne) {
+  test::TempDir dir;
+  PointCloud scan;
+  scan.push({1.f, 0.f, 0.f}, 0.5f);
+  MapExporter(dir.path()).writeKeyframeScan(7, scan, SE3());
+  MapExporter(dir.path()).writeKeyframeScan(9, scan, SE3());
+  test::writeFile(dir.path() + "/pcd/notes.txt", "mine");
+  EXPECT_EQ(MapLayout::scanFrames(dir.path() + "/pcd"), (std::vector<size_t>{9}));
+  const MapExporter again(dir.path());
+  EXPECT_TRUE(MapLayout::scanFrames(dir.path() + "/pcd").empty());
+  EXPECT_EQ(test::readFile(dir.path() + "/pcd/notes.txt"), "mine");  // only our NNNNNN.pcd go
+  EXPECT_TRUE(MapLayout::scanFrames(dir.path() + "/nowhere").empty());
+}
+
 TEST(BenchmarkExport, KittiPosesBecomeVelodyneWorldPoses) {
   // T_velo0_velo_i = Tr^-1 T_world_cam0 Tr: for frame 0 (identity) it is the identity, and a
   // camera moving 5 m along its z (forward) moves the velodyne 5 m along its x.

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "box_scene.hpp"
+
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -16,25 +18,8 @@
 namespace riw::slam {
 namespace {
 
-struct Box {
-  Eigen::Vector3f lo, hi;
-  bool contains(const Eigen::Vector3f& p, float pad) const {
-    return (p.array() >= lo.array() - pad).all() && (p.array() <= hi.array() + pad).all();
-  }
-};
-
-// Ray/box entry distance (slab method), nullopt on a miss.
-std::optional<float> hitBox(const Eigen::Vector3f& o, const Eigen::Vector3f& d, const Box& b) {
-  float t0 = 0.f, t1 = std::numeric_limits<float>::infinity();
-  for (int k = 0; k < 3; ++k) {
-    const float inv = 1.f / d[k];
-    float a = (b.lo[k] - o[k]) * inv, c = (b.hi[k] - o[k]) * inv;
-    if (a > c) std::swap(a, c);
-    t0 = std::max(t0, a), t1 = std::min(t1, c);
-  }
-  if (t0 > t1 || t0 <= 0.f) return std::nullopt;
-  return t0;
-}
+using box_scene::Box;
+using box_scene::hitBox;
 
 // An HDL-64E-like scan (64 beams from +2 to -24.8 deg, 0.17 deg azimuth) of the road z = 0 and
 // the boxes, from a sensor 1.73 m above the road at (x, 0); returned in the sensor frame.

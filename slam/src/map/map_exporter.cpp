@@ -5,7 +5,9 @@
 #include <riw/slam/map/point_file_io.hpp>
 #include <riw/slam/map/transform_cloud.hpp>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 namespace riw::slam {
@@ -26,8 +28,25 @@ SE3 kittiVelodyneWorldPose(const SE3& T_world_cam0, const SE3& T_cam0_velo) {
   return T_cam0_velo.inverse() * T_world_cam0 * T_cam0_velo;
 }
 
+std::vector<size_t> MapLayout::scanFrames(const std::string& pcd_dir) {
+  std::vector<size_t> frames;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(pcd_dir, ec)) {
+    const std::string stem = entry.path().stem().string();
+    if (entry.path().extension() != ".pcd" || stem.empty() || stem.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    frames.push_back(std::stoul(stem));
+  }
+  std::sort(frames.begin(), frames.end());
+  return frames;
+}
+
 MapExporter::MapExporter(std::string dir, const MapExportConfig& config) : dir_(std::move(dir)), config_(config) {
   ensureDirectory(dir_);
+  for (const size_t frame : MapLayout::scanFrames(dir_ + "/pcd")) {
+    std::error_code ec;
+    std::filesystem::remove(MapLayout::benchmarkScan(dir_, frame), ec);
+  }
 }
 
 std::string MapExporter::writeKeyframeScan(size_t frame, const PointCloud& scan_sensor, const SE3& T_world_sensor) const {

@@ -29,6 +29,8 @@ void MapFusionConfig::read(ConfigReader& section) {
   ground.read(g);
   ConfigReader v = section.section("visibility");
   visibility.read(v);
+  ConfigReader m = section.section("moving");
+  moving.read(m);
 }
 
 struct MapFusion::State {
@@ -36,6 +38,7 @@ struct MapFusion::State {
       : config(c),
         tree(c.resolution),
         visibility(c.visibility),
+        moving(c.moving),
         accumulated_index(1 << 16),
         inv_map_voxel(static_cast<float>(1.0 / c.map_voxel)) {
     tree.setProbHit(c.prob_hit);
@@ -46,6 +49,7 @@ struct MapFusion::State {
   MapFusionConfig config;
   octomap::OcTree tree;
   VisibilityCheck visibility;
+  MovingClusters moving;
   VoxelHashMap accumulated_index;                 // map voxel -> slot
   std::vector<Eigen::Vector3d> accumulated_sum;   // xyz sum per slot
   std::vector<double> accumulated_intensity;
@@ -53,6 +57,7 @@ struct MapFusion::State {
   std::vector<uint32_t> accumulated_ground;       // points classified ground per slot
   float inv_map_voxel;
   size_t scans = 0;
+  bool movingEnabled() const { return config.visibility.enabled && config.moving.enabled; }
 
   void accumulate(const Eigen::Vector3f& p, float intensity, bool ground) {
     const uint32_t slot =
@@ -92,6 +97,12 @@ FusionInsertStats MapFusion::insert(const PointCloud& scan_sensor, const SE3& T_
   std::vector<uint8_t> ground;
   if (s_->config.ground_without_rays || visibility) ground = classifyGround(scan_sensor, s_->config.ground);
   if (visibility) s_->visibility.addScan(visibility_scan ? *visibility_scan : scan_sensor, T_world_sensor);
+  if (s_->movingEnabled()) {
+    if (visibility_scan)
+      s_->moving.addScan(*visibility_scan, T_world_sensor, classifyGround(*visibility_scan, s_->config.ground));
+    else
+      s_->moving.addScan(scan_sensor, T_world_sensor, ground);
+  }
   // Keep one entry per input point (NaNs included) so the ground flags stay aligned.
   PointCloud world;
   world.xyz.resize(scan_sensor.size());
@@ -112,6 +123,7 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
   if (!origin.allFinite()) throw Error("MapFusion::insertWorld: sensor origin is not finite");
   Stopwatch watch;
   if (s_->config.visibility.enabled) s_->visibility.addScanWorld(scan, origin);
+  if (s_->movingEnabled()) s_->moving.addScanWorld(scan, origin, ground);
   FusionInsertStats stats = s_->fuse(scan, origin, ground, true);
   stats.ms = watch.elapsedMs();
   return stats;
@@ -120,6 +132,7 @@ FusionInsertStats MapFusion::insertWorld(const PointCloud& scan, const Eigen::Ve
 void MapFusion::addVisibilityScan(const PointCloud& scan_sensor, const SE3& T_world_sensor) {
   if (!T_world_sensor.translation().allFinite()) throw Error("MapFusion::addVisibilityScan: sensor origin is not finite");
   if (s_->config.visibility.enabled) s_->visibility.addScan(scan_sensor, T_world_sensor);
+  if (s_->movingEnabled()) s_->moving.addScan(scan_sensor, T_world_sensor, classifyGround(scan_sensor, s_->config.ground));
 }
 
 FusionInsertStats MapFusion::State::fuse(const PointCloud& scan, const Eigen::Vector3d& origin,
@@ -217,6 +230,12 @@ MapCleaning MapFusion::clean() const {
       skip[i] = !occupied[i] || exempt[i];
     }
     dynamic = s_->visibility.dynamicFlags(all.xyz, skip, &out.visibility);
+    if (s_->movingEnabled()) {
+      const std::vector<uint8_t> moving = s_->moving.dynamicFlags(all.xyz, skip, s_->visibility, &out.moving);
+      for (size_t i = 0; i < all.size(); ++i)
+        if (moving[i] && !dynamic[i]) dynamic[i] = 1, ++out.visibility.removed;
+      out.visibility.ms += out.moving.ms;
+    }
     if (vc.propagate_max_drop > 0) {
       Stopwatch watch;
       const float max_height = static_cast<float>(vc.propagate_max_height);

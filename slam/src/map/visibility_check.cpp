@@ -60,7 +60,7 @@ size_t VisibilityCheck::memoryBytes() const {
 VisibilityCheck::Verdict VisibilityCheck::observeScan(size_t k, const Eigen::Vector3f& p) const {
   const float min_r2 = static_cast<float>(config_.min_range * config_.min_range);
   const float max_r2 = static_cast<float>(config_.max_range * config_.max_range);
-  const StoredScan& s = scans_.at(k);
+  const StoredScan& s = scans_[k];
   const Eigen::Vector3f d = p - s.origin;
   const float r2 = d.squaredNorm();
   if (r2 < min_r2 || r2 > max_r2) return Verdict::kNotCounted;

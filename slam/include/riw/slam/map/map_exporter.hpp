@@ -16,6 +16,7 @@
 #include <riw/slam/map/top_view.hpp>
 
 #include <string>
+#include <vector>
 
 namespace riw {
 class ConfigReader;
@@ -51,6 +52,9 @@ struct MapLayout {
   static std::string topView(const std::string& dir) { return dir + "/map_topview.png"; }
   /// DynamicMap_Benchmark: pcd/000042.pcd
   static std::string benchmarkScan(const std::string& dir, size_t frame);
+  /// The frame indices of the NNNNNN.pcd scans in a pcd/ folder, sorted (empty when none or no
+  /// folder).
+  static std::vector<size_t> scanFrames(const std::string& pcd_dir);
 };
 
 /// DynamicMap_Benchmark's KITTI scans use the velodyne frame of frame 0 as world (z up; see its
@@ -59,7 +63,9 @@ SE3 kittiVelodyneWorldPose(const SE3& T_world_cam0, const SE3& T_cam0_velo);
 
 class MapExporter {
  public:
-  /// Creates dir (and dir/pcd when scans are written). Throws riw::Error naming it on failure.
+  /// Creates dir (and dir/pcd when scans are written); scans NNNNNN.pcd a previous run left in
+  /// dir/pcd are deleted, so the folder holds this run's keyframes only. Throws riw::Error naming
+  /// the directory on failure.
   explicit MapExporter(std::string dir, const MapExportConfig& config = {});
 
   /// Writes dir/pcd/NNNNNN.pcd: the scan (sensor frame) transformed by T_world_sensor, with the

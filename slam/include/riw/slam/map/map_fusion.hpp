@@ -10,6 +10,7 @@
 #include <riw/core/point_cloud.hpp>
 #include <riw/core/se3.hpp>
 #include <riw/slam/dynamic/ground.hpp>
+#include <riw/slam/map/moving_clusters.hpp>
 #include <riw/slam/map/visibility_check.hpp>
 
 #include <memory>
@@ -49,8 +50,11 @@ struct MapFusionConfig {
   /// Range images of the fused scans (and of addVisibilityScan's); cleanedMap() removes the
   /// points they saw through when enabled.
   VisibilityConfig visibility;  // section "visibility"
+  /// Moving car-sized clusters between the stored scans (moving_clusters.hpp); their map points
+  /// are removed with the visibility step (needs visibility.enabled).
+  MovingClusterConfig moving;   // section "moving"
 
-  /// Keys as the fields above; "ground" and "visibility" are sub-sections.
+  /// Keys as the fields above; "ground", "visibility" and "moving" are sub-sections.
   void read(ConfigReader& section);
 };
 
@@ -66,8 +70,9 @@ struct FusionInsertStats {
 struct MapCleaning {
   PointCloud cleaned;             // kept by OctoMap and by the visibility check
   PointCloud octomap_removed;     // leaf free or unknown at the end
-  PointCloud visibility_removed;  // occupied, but seen through by the stored scans
+  PointCloud visibility_removed;  // occupied, but seen through by the stored scans or inside moving clusters
   VisibilityStats visibility;
+  MovingClusterStats moving;      // removed: by the moving-cluster test (some also seen through)
 };
 
 class MapFusion {

@@ -27,23 +27,30 @@ namespace riw::slam {
 class VisibilityCheck;
 
 struct MovingClusterConfig {
-  bool enabled = true;
+  /// Off by default: on the synthetic jam (oracle masks, fog) it lifts DA 96.89 -> 99.15 % at SA
+  /// 99.86 % (urban static SA 99.86 -> 99.85 %), but on kitti-mini 07 / 01 the map SA drops to
+  /// 98.3 / 97.3 %: occlusion shadows cut static walls into car-sized pieces that move with the ego.
+  bool enabled = false;
   double voxel = 0.2;           // m, voxel of the stored non-ground points
-  double max_range = 40.0;      // m; farther points are not stored
+  double max_range = 40.0;      // m; clusters reaching beyond it (cut by the range limit, so they
+                                // move with the ego) are not car-sized; points stored to +2 m
   double min_range = 2.5;       // m; closer points (the ego vehicle) are not stored
   double cluster_cell = 0.3;    // m; points in 26-neighbouring cells are connected
   int min_points = 15;          // stored voxels per cluster
-  double min_length = 2.0;      // m, longer horizontal extent of a car-sized cluster ...
+  double min_length = 1.0;      // m, longer horizontal extent of a car-sized cluster (partial views) ...
   double max_length = 7.0;
   double max_width = 3.5;       // m, shorter horizontal extent
-  double min_height = 1.0;      // m, vertical extent
+  double min_height = 0.5;      // m, vertical extent (jam: 1.0 -> DA 97.98 %, 0.5 with min_length 1 -> 99.15 %)
   double max_height = 2.0;
-  double max_shape_diff = 0.8;  // m, per sorted extent, for two clusters to match in shape
+  double max_shape_diff = 1.2;  // m, per sorted extent, for two clusters to match in shape
   double static_shift = 0.5;    // m; a partner within this shift means "in place"
   double min_shift = 1.0;       // m; the best partner shifted more than this means "moved"
   double max_shift = 6.0;       // m, association radius (centroids, horizontal)
   double inflate = 0.3;         // m, box inflation (sides and top)
   double inflate_bottom = 0.1;  // m
+  /// A point inside a moving box is kept when at least this many scans saw it while none of
+  /// their moving boxes covered it.
+  int min_static_seen = 2;  // jam: 1 -> DA 97.64 %, 2 -> 97.98 % (car-sized limits 2-7 x 1-2 m)
 
   void read(ConfigReader& section);
 };
@@ -54,7 +61,7 @@ struct MovingClusterStats {
   size_t car_clusters = 0;     // car-sized
   size_t moving_clusters = 0;
   size_t candidates = 0;       // map points inside a moving box
-  size_t removed = 0;
+  size_t removed = 0;           // flagged (VisibilityStats::removed counts those not seen through too)
   double ms = 0;
 };
 
@@ -90,6 +97,7 @@ class MovingClusters {
  private:
   MovingClusterConfig config_;
   std::vector<std::vector<Eigen::Vector3f>> scans_;  // voxel centroids, world frame
+  std::vector<Eigen::Vector3f> origins_;             // sensor position per scan
 };
 
 }  // namespace riw::slam

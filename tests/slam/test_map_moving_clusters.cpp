@@ -1,0 +1,145 @@
+// MovingClusters / MapFusion's moving-cluster step: a platoon of car-sized boxes drives along the
+// lane beside the sensor, each car filling the place the next one left, with nothing behind the
+// lane, so no scan ever sees through a car's place (the visibility check keeps them); the cars'
+// world-frame shift between stored scans removes them, while a parked car and a wall (static:
+// in place in every scan) are kept whole.
+#include <riw/core/config.hpp>
+#include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/map/moving_clusters.hpp>
+
+#include <gtest/gtest.h>
+
+#include "box_scene.hpp"
+
+#include <cmath>
+#include <limits>
+#include <optional>
+
+namespace riw::slam {
+namespace {
+
+using box_scene::Box;
+using box_scene::hitBox;
+
+// HDL-64E-like scan of the boxes only (no road: nothing is measured behind the lane), from a
+// sensor 1.73 m above z = 0 at (x, 0); sensor frame.
+PointCloud castScan(float x, const std::vector<Box>& boxes) {
+  const Eigen::Vector3f o(x, 0.f, 1.73f);
+  PointCloud scan;
+  for (int beam = 0; beam < 64; ++beam) {
+    const float el = static_cast<float>((2.0 - beam * 26.8 / 63) * M_PI / 180);
+    for (float az = -180.f; az < 180.f; az += 0.17f) {
+      const float a = static_cast<float>(az * M_PI / 180);
+      const Eigen::Vector3f d(std::cos(el) * std::cos(a), std::cos(el) * std::sin(a), std::sin(el));
+      float t = std::numeric_limits<float>::infinity();
+      for (const Box& b : boxes)
+        if (const auto h = hitBox(o, d, b)) t = std::min(t, *h);
+      if (t < 80.f) scan.push(t * d, 1.f);
+    }
+  }
+  return scan;
+}
+
+SE3 poseAt(float x) { return SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0.0, 1.73)); }
+
+constexpr int kScans = 5;
+constexpr float kEgoStep = 2.f;     // m between stored scans
+constexpr float kCarStep = 3.f;     // m the platoon moves between them
+constexpr float kPeriod = 5.f;      // 4 m cars, 1 m gaps
+const Box kParked{{10.f, -4.8f, 0.3f}, {14.5f, -3.f, 1.8f}};
+const Box kWall{{-25.f, -9.f, 0.f}, {35.f, -8.5f, 4.f}};
+
+std::vector<Box> platoonAt(int k) {
+  std::vector<Box> cars;
+  for (int j = 0; j < 10; ++j) {
+    const float x = -22.f + kPeriod * j + kCarStep * k;
+    cars.push_back({{x, 3.f, 0.3f}, {x + 4.f, 4.8f, 1.8f}});
+  }
+  return cars;
+}
+
+struct Counts {
+  size_t platoon = 0, parked = 0, wall = 0, other = 0;
+};
+Counts count(const PointCloud& map) {
+  Counts c;
+  for (const Eigen::Vector3f& p : map.xyz) {
+    bool on_platoon = false;
+    for (int k = 0; k < kScans && !on_platoon; ++k)
+      for (const Box& b : platoonAt(k)) on_platoon = on_platoon || b.contains(p, 0.1f);
+    if (on_platoon) ++c.platoon;
+    else if (kParked.contains(p, 0.1f)) ++c.parked;
+    else if (kWall.contains(p, 0.1f)) ++c.wall;
+    else ++c.other;
+  }
+  return c;
+}
+
+void fill(MapFusion& f) {
+  for (int k = 0; k < kScans; ++k) {
+    std::vector<Box> scene = platoonAt(k);
+    scene.push_back(kParked);
+    scene.push_back(kWall);
+    f.insert(castScan(kEgoStep * k, scene), poseAt(kEgoStep * k));
+  }
+}
+
+TEST(MovingClusters, PlatoonCarsThatNoScanSeesThroughAreRemoved) {
+  MapFusionConfig on_config, off_config;
+  on_config.moving.enabled = true;
+  off_config.moving.enabled = false;
+  MapFusion on(on_config), off(off_config);
+  fill(on);
+  fill(off);
+
+  const Counts all = count(on.accumulatedMap());
+  ASSERT_GT(all.platoon, 2000u);
+  ASSERT_GT(all.parked, 300u);
+  ASSERT_GT(all.wall, 2000u);
+  EXPECT_EQ(all.other, 0u);
+
+  // Without the step: nothing sees through the platoon's places, so it mostly stays.
+  const MapCleaning plain = off.clean();
+  const Counts plain_kept = count(plain.cleaned);
+  EXPECT_GT(plain_kept.platoon, all.platoon / 2) << plain_kept.platoon << " of " << all.platoon;
+
+  const MapCleaning cleaning = on.clean();
+  const Counts kept = count(cleaning.cleaned);
+  const Counts octomap = count(on.octomapCleanedMap());
+  EXPECT_EQ(cleaning.moving.scans, static_cast<size_t>(kScans));
+  EXPECT_GT(cleaning.moving.moving_clusters, 10u);
+  // 13314 of 13363 platoon points kept without the step, 1416 with it (the platoon's end cars,
+  // partly out of range, are not all caught); the parked car is kept whole. The wall loses 19
+  // points: the parked car's occlusion shadow cuts it into a car-sized piece that moves with the
+  // ego (why the step is off by default).
+  EXPECT_GE(plain_kept.platoon, all.platoon * 99 / 100);
+  EXPECT_NEAR(static_cast<double>(kept.platoon), 1416.0, 30.0) << kept.platoon << " of " << all.platoon;
+  EXPECT_LE(kept.platoon, all.platoon / 9);
+  EXPECT_EQ(kept.parked, octomap.parked);
+  EXPECT_EQ(kept.parked, plain_kept.parked);
+  EXPECT_EQ(plain_kept.wall, octomap.wall);
+  EXPECT_NEAR(static_cast<double>(kept.wall), static_cast<double>(plain_kept.wall), 30.0);
+  EXPECT_EQ(cleaning.visibility.removed + cleaning.visibility.propagated, cleaning.visibility_removed.size());
+}
+
+TEST(MovingClusters, StaticCarsAreInPlaceAndNotMoving) {
+  MovingClusters mc;
+  for (int k = 0; k < kScans; ++k)
+    mc.addScan(castScan(kEgoStep * k, {kParked}), poseAt(kEgoStep * k), {});
+  MovingClusterStats stats;
+  const auto boxes = mc.movingBoxes(&stats);
+  EXPECT_EQ(stats.car_clusters, static_cast<size_t>(kScans));  // the parked car in every scan
+  EXPECT_EQ(stats.moving_clusters, 0u);
+  for (const auto& b : boxes) EXPECT_TRUE(b.empty());
+}
+
+TEST(MovingClusters, ConfigKeys) {
+  ConfigReader reader = ConfigReader::fromString("enabled: false\nmin_shift: 1.5\n");
+  MovingClusterConfig c;
+  c.read(reader);
+  EXPECT_FALSE(c.enabled);
+  EXPECT_DOUBLE_EQ(c.min_shift, 1.5);
+}
+
+}  // namespace
+}  // namespace riw::slam
