@@ -127,10 +127,11 @@ std::pair<PointCloud, double> readMap(const std::string& path) {
 /// skips keyframes closer than fusion_min_distance to the last fused one), named by the scans
 /// the exporter wrote to maps/pcd/NNNNNN.pcd; all keyframes of the report when that is absent.
 std::vector<size_t> fusedFrames(const std::string& map_dir, const PipelineRunOutput& run) {
-  std::vector<size_t> frames = slam::MapLayout::scanFrames(map_dir + "/pcd");
-  if (frames.empty())
+  std::vector<size_t> frames = slam::MapLayout::scanFrames(map_dir + "/pcd");  // sorted
+  if (frames.empty()) {
     for (const auto& k : run.report.at("per_keyframe")) frames.push_back(k.at("frame").get<size_t>());
-  std::sort(frames.begin(), frames.end());
+    std::sort(frames.begin(), frames.end());
+  }
   return frames;
 }
 

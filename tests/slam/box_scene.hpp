@@ -1,11 +1,16 @@
 #pragma once
 // Axis-aligned boxes and ray casting against them, for the map-cleaning tests' constructed
 // scenes (moved, appearing and platoon boxes seen by an HDL-64E-like scan).
+#include <riw/core/point_cloud.hpp>
+#include <riw/core/se3.hpp>
+
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <optional>
+#include <vector>
 
 namespace riw::slam::box_scene {
 
@@ -28,5 +33,27 @@ inline std::optional<float> hitBox(const Eigen::Vector3f& o, const Eigen::Vector
   if (t0 > t1 || t0 <= 0.f) return std::nullopt;
   return t0;
 }
+
+/// An HDL-64E-like scan (64 beams from +2 to -24.8 deg, 0.17 deg azimuth) of the boxes, and of
+/// the road z = 0 when `road`, from a sensor 1.73 m above the road at (x, 0); sensor frame.
+inline PointCloud castScan(float x, const std::vector<Box>& boxes, bool road = true) {
+  const Eigen::Vector3f o(x, 0.f, 1.73f);
+  PointCloud scan;
+  for (int beam = 0; beam < 64; ++beam) {
+    const float el = static_cast<float>((2.0 - beam * 26.8 / 63) * M_PI / 180);
+    for (float az = -180.f; az < 180.f; az += 0.17f) {
+      const float a = static_cast<float>(az * M_PI / 180);
+      const Eigen::Vector3f d(std::cos(el) * std::cos(a), std::cos(el) * std::sin(a), std::sin(el));
+      float t = road && d.z() < 0.f ? -o.z() / d.z() : std::numeric_limits<float>::infinity();
+      for (const Box& b : boxes)
+        if (const auto h = hitBox(o, d, b)) t = std::min(t, *h);
+      if (t < 80.f) scan.push(t * d, 1.f);
+    }
+  }
+  return scan;
+}
+
+/// The sensor pose of castScan(x, ...).
+inline SE3 poseAt(float x) { return SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0.0, 1.73)); }
 
 }  // namespace riw::slam::box_scene

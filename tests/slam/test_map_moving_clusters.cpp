@@ -19,28 +19,12 @@ namespace riw::slam {
 namespace {
 
 using box_scene::Box;
-using box_scene::hitBox;
+using box_scene::poseAt;
 
-// HDL-64E-like scan of the boxes only (no road: nothing is measured behind the lane), from a
-// sensor 1.73 m above z = 0 at (x, 0); sensor frame.
-PointCloud castScan(float x, const std::vector<Box>& boxes) {
-  const Eigen::Vector3f o(x, 0.f, 1.73f);
-  PointCloud scan;
-  for (int beam = 0; beam < 64; ++beam) {
-    const float el = static_cast<float>((2.0 - beam * 26.8 / 63) * M_PI / 180);
-    for (float az = -180.f; az < 180.f; az += 0.17f) {
-      const float a = static_cast<float>(az * M_PI / 180);
-      const Eigen::Vector3f d(std::cos(el) * std::cos(a), std::cos(el) * std::sin(a), std::sin(el));
-      float t = std::numeric_limits<float>::infinity();
-      for (const Box& b : boxes)
-        if (const auto h = hitBox(o, d, b)) t = std::min(t, *h);
-      if (t < 80.f) scan.push(t * d, 1.f);
-    }
-  }
-  return scan;
-}
+/// The boxes only (no road: nothing is measured behind the lane).
+PointCloud castLaneScan(float x, const std::vector<Box>& boxes) { return box_scene::castScan(x, boxes, false); }
 
-SE3 poseAt(float x) { return SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0.0, 1.73)); }
+
 
 constexpr int kScans = 5;
 constexpr float kEgoStep = 2.f;     // m between stored scans
@@ -80,7 +64,7 @@ void fill(MapFusion& f) {
     std::vector<Box> scene = platoonAt(k);
     scene.push_back(kParked);
     scene.push_back(kWall);
-    f.insert(castScan(kEgoStep * k, scene), poseAt(kEgoStep * k));
+    f.insert(castLaneScan(kEgoStep * k, scene), poseAt(kEgoStep * k));
   }
 }
 
@@ -125,7 +109,7 @@ TEST(MovingClusters, PlatoonCarsThatNoScanSeesThroughAreRemoved) {
 TEST(MovingClusters, StaticCarsAreInPlaceAndNotMoving) {
   MovingClusters mc;
   for (int k = 0; k < kScans; ++k)
-    mc.addScan(castScan(kEgoStep * k, {kParked}), poseAt(kEgoStep * k), {});
+    mc.addScan(castLaneScan(kEgoStep * k, {kParked}), poseAt(kEgoStep * k), {});
   MovingClusterStats stats;
   const auto boxes = mc.movingBoxes(&stats);
   EXPECT_EQ(stats.car_clusters, static_cast<size_t>(kScans));  // the parked car in every scan

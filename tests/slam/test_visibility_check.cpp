@@ -19,32 +19,14 @@ namespace riw::slam {
 namespace {
 
 using box_scene::Box;
-using box_scene::hitBox;
+using box_scene::castScan;
+using box_scene::poseAt;
 
-// An HDL-64E-like scan (64 beams from +2 to -24.8 deg, 0.17 deg azimuth) of the road z = 0 and
-// the boxes, from a sensor 1.73 m above the road at (x, 0); returned in the sensor frame.
-PointCloud castScan(float x, const std::vector<Box>& boxes) {
-  const Eigen::Vector3f o(x, 0.f, 1.73f);
-  PointCloud scan;
-  for (int beam = 0; beam < 64; ++beam) {
-    const float el = static_cast<float>((2.0 - beam * 26.8 / 63) * M_PI / 180);
-    for (float az = -180.f; az < 180.f; az += 0.17f) {
-      const float a = static_cast<float>(az * M_PI / 180);
-      const Eigen::Vector3f d(std::cos(el) * std::cos(a), std::cos(el) * std::sin(a), std::sin(el));
-      float t = d.z() < 0.f ? -o.z() / d.z() : std::numeric_limits<float>::infinity();
-      for (const Box& b : boxes)
-        if (const auto h = hitBox(o, d, b)) t = std::min(t, *h);
-      if (t < 80.f) scan.push(t * d, 1.f);
-    }
-  }
-  return scan;
-}
 
 const Box kWall{{30.f, -15.f, 0.f}, {30.5f, 15.f, 5.f}};
 const Box kMovedAway{{10.f, 2.f, 0.f}, {14.f, 4.f, 1.5f}};  // scan 1 only
 const Box kAppears{{13.f, -4.f, 0.f}, {17.f, -2.f, 1.5f}};  // last scan only
 
-SE3 poseAt(float x) { return SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0.0, 1.73)); }
 
 // Box points above the ground band (the lowest 0.25 m are classified ground and kept untested,
 // and within one pixel of the road a see-through test cannot tell them from it), box points in
