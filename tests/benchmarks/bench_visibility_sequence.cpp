@@ -4,7 +4,9 @@
 // OctoMap-only and the visibility-checked maps are scored (SA / DA over the full scans of the
 // fused frames, map_evaluation.hpp on the 0.1 m grid). Times clean().
 //   ./build-vis/apps/riwslam synth --out /tmp/vis/jam --frames 300 --seed 7 --scenario jam
-//   RIW_VIS_SEQUENCE=/tmp/vis/jam/sequences/00 [RIW_VIS_CONFIG=fusion.yaml] ./build-vis/tests/bench_visibility_sequence
+//   RIW_VIS_SEQUENCE=/tmp/vis/jam/sequences/00 [RIW_VIS_CONFIG=fusion.yaml] [RIW_VIS_FUSE_DISTANCE=0]
+//   [RIW_VIS_EXPLAIN=1] [RIW_VIS_BOXES=1] ./build-vis/tests/bench_visibility_sequence
+// kitti-mini (ground truth from kitti-gt-poses): RIW_VIS_FUSE_DISTANCE=0 fuses every frame.
 #include <riw/core/config.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/slam/map/map_evaluation.hpp>
@@ -21,7 +23,7 @@ namespace {
 
 using namespace riw;
 
-constexpr double kFuseDistance = 6.0;  // PipelineConfig::fusion_min_distance
+constexpr double kFuseDistance = 6.0;  // PipelineConfig::fusion_min_distance; RIW_VIS_FUSE_DISTANCE overrides
 
 bool isMoving(const PointCloud& scan, size_t i) { return scan.hasLabels() && isMovingClass(labelClass(scan.label[i])); }
 
@@ -52,6 +54,23 @@ void explainResidual(const slam::MapFusion& fusion, const PointCloud& cleaned, c
   std::printf("\n");
 }
 
+/// Prints each moving-cluster box with the ground-truth static / dynamic points inside it
+/// (RIW_VIS_BOXES=1): a box over static points is a false motion.
+void printMovingBoxes(const slam::MapFusion& fusion, const slam::GroundTruthMap& gt) {
+  if (fusion.movingClusters().numScans() == 0) return;
+  const auto boxes = fusion.movingClusters().movingBoxes(&fusion.visibility());
+  const PointCloud g = gt.points();
+  for (size_t k = 0; k < boxes.size(); ++k)
+    for (const slam::ClusterBox& b : boxes[k]) {
+      size_t n_static = 0, n_dynamic = 0;
+      for (size_t i = 0; i < g.size(); ++i)
+        if ((g.xyz[i].array() >= b.lo.array() - 0.1f).all() && (g.xyz[i].array() <= b.hi.array() + 0.1f).all())
+          ++(g.dynamic[i] ? n_dynamic : n_static);
+      std::printf("scan %zu box [%.1f %.1f %.1f]-[%.1f %.1f %.1f] %d voxels: %zu static / %zu dynamic points\n", k,
+                  b.lo.x(), b.lo.y(), b.lo.z(), b.hi.x(), b.hi.y(), b.hi.z(), b.points, n_static, n_dynamic);
+    }
+}
+
 void BM_CleanSequenceAtGroundTruth(benchmark::State& state) {
   const char* dir = std::getenv("RIW_VIS_SEQUENCE");
   if (!dir) {
@@ -60,13 +79,15 @@ void BM_CleanSequenceAtGroundTruth(benchmark::State& state) {
   }
   const KittiSequence seq = KittiSequence::open(dir);
   slam::MapFusionConfig config;
-  if (const char* yaml = std::getenv("RIW_VIS_CONFIG")) {
+  if (const char* yaml = std::getenv("RIW_VIS_CONFIG"); yaml && *yaml) {
     ConfigReader root = ConfigReader::fromFile(yaml);
     ConfigReader f = root.section("fusion");
     config.read(f);
     root.finish();
   }
   const double image_every = static_cast<double>(state.range(0));
+  const char* fuse_env = std::getenv("RIW_VIS_FUSE_DISTANCE");
+  const double fuse_distance = fuse_env ? std::atof(fuse_env) : kFuseDistance;
   slam::MapFusion fusion(config);
   slam::MapEvalConfig eval;
   eval.voxel = config.map_voxel;
@@ -78,7 +99,7 @@ void BM_CleanSequenceAtGroundTruth(benchmark::State& state) {
     const Frame f = seq.load(i);
     const SE3 pose = T_cam0_velo.inverse() * *f.gt_pose * T_cam0_velo;
     const Eigen::Vector3d at = pose.translation();
-    const bool fuse = !last_fused || (at - *last_fused).norm() >= kFuseDistance;
+    const bool fuse = !last_fused || (at - *last_fused).norm() >= fuse_distance;
     const bool image = image_every > 0 && (!last_image || (at - *last_image).norm() >= image_every);
     if (!fuse && !image) continue;
     PointCloud cleaned;
@@ -102,6 +123,7 @@ void BM_CleanSequenceAtGroundTruth(benchmark::State& state) {
   const slam::MapScores octomap = slam::scoreMap(fusion.octomapCleanedMap(), gt, eval);
   const slam::MapScores visible = slam::scoreMap(c.cleaned, gt, eval);
   if (std::getenv("RIW_VIS_EXPLAIN")) explainResidual(fusion, c.cleaned, gt, eval);
+  if (std::getenv("RIW_VIS_BOXES")) printMovingBoxes(fusion, gt);
   state.counters["fused"] = static_cast<double>(fusion.numScans());
   state.counters["images"] = static_cast<double>(fusion.numVisibilityScans());
   state.counters["SA_octomap"] = 100 * octomap.sa;

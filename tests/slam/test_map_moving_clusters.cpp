@@ -6,6 +6,7 @@
 #include <riw/core/config.hpp>
 #include <riw/slam/map/map_fusion.hpp>
 #include <riw/slam/map/moving_clusters.hpp>
+#include <riw/slam/map/visibility_check.hpp>
 
 #include <gtest/gtest.h>
 
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <utility>
 
 namespace riw::slam {
 namespace {
@@ -92,18 +94,75 @@ TEST(MovingClusters, PlatoonCarsThatNoScanSeesThroughAreRemoved) {
   const Counts octomap = count(on.octomapCleanedMap());
   EXPECT_EQ(cleaning.moving.scans, static_cast<size_t>(kScans));
   EXPECT_GT(cleaning.moving.moving_clusters, 10u);
-  // 13314 of 13363 platoon points kept without the step, 1416 with it (the platoon's end cars,
-  // partly out of range, are not all caught); the parked car is kept whole. The wall loses 19
-  // points: the parked car's occlusion shadow cuts it into a car-sized piece that moves with the
-  // ego (why the step is off by default).
+  // 13314 of 13363 platoon points kept without the step, 1938 with it (the platoon's end cars,
+  // partly out of range, are not all caught, nor cars whose place the next car refills so exactly
+  // that the next scan sees them in place); the parked car is kept whole, and so is the wall, though
+  // the parked car's occlusion shadow cuts it into car-sized pieces that move with the ego.
   EXPECT_GE(plain_kept.platoon, all.platoon * 99 / 100);
-  EXPECT_NEAR(static_cast<double>(kept.platoon), 1416.0, 30.0) << kept.platoon << " of " << all.platoon;
-  EXPECT_LE(kept.platoon, all.platoon / 9);
+  EXPECT_NEAR(static_cast<double>(kept.platoon), 1938.0, 30.0) << kept.platoon << " of " << all.platoon;
+  EXPECT_LE(kept.platoon, all.platoon / 6);
   EXPECT_EQ(kept.parked, octomap.parked);
   EXPECT_EQ(kept.parked, plain_kept.parked);
   EXPECT_EQ(plain_kept.wall, octomap.wall);
-  EXPECT_NEAR(static_cast<double>(kept.wall), static_cast<double>(plain_kept.wall), 30.0);
+  EXPECT_EQ(kept.wall, plain_kept.wall);
+  EXPECT_GT(cleaning.moving.seen_in_place, 0u);
   EXPECT_EQ(cleaning.visibility.removed + cleaning.visibility.propagated, cleaning.visibility_removed.size());
+}
+
+// The parked car's occlusion shadow cuts the wall's top stripe into car-sized pieces that slide
+// along with the ego; the other scan still measures each piece where it was, so none moves.
+TEST(MovingClusters, WallPiecesCutByAShadowAreSeenInPlace) {
+  MapFusionConfig with, without;
+  with.moving.enabled = without.moving.enabled = true;
+  without.moving.in_place_seen_fraction = 1.0;  // tests off
+  without.moving.max_occluded_fraction = 1.0;
+  MapFusion a(with), b(without);
+  for (int k = 0; k < kScans; ++k) {
+    const PointCloud scan = castLaneScan(kEgoStep * k, {kParked, kWall});
+    a.insert(scan, poseAt(kEgoStep * k));
+    b.insert(scan, poseAt(kEgoStep * k));
+  }
+  const MapCleaning ca = a.clean(), cb = b.clean();
+  EXPECT_EQ(ca.moving.moving_clusters, 0u);
+  EXPECT_GT(ca.moving.seen_in_place + ca.moving.hidden, 0u);
+  EXPECT_GT(cb.moving.moving_clusters, 0u);
+  EXPECT_EQ(cb.moving.seen_in_place + cb.moving.hidden, 0u);
+  EXPECT_EQ(count(ca.cleaned).wall, count(a.accumulatedMap()).wall);
+  EXPECT_LT(count(cb.cleaned).wall, count(b.accumulatedMap()).wall);
+}
+
+// Scan 1 (same sensor pose) cannot see parked car S1 ahead: a van pulled up in front of it. Parked
+// car S2, 4.8 m away, looks like S1 (both show their rear only), so without the occlusion test S1
+// "moved" to S2's place.
+TEST(MovingClusters, ACarHiddenInTheNextScanHasNotMoved) {
+  const Box s1{{20.f, -0.9f, 0.3f}, {24.f, 0.9f, 1.8f}}, s2{{22.f, 3.5f, 0.3f}, {26.f, 5.3f, 1.8f}};
+  const Box in_front{{12.f, -1.5f, 0.3f}, {13.f, 1.5f, 2.5f}};
+  const std::vector<PointCloud> scans = {castLaneScan(0.f, {s1, s2}), castLaneScan(0.f, {s1, s2, in_front})};
+  auto cleanedS1 = [&](double max_occluded_fraction, MovingClusterStats* stats) {
+    MovingClusterConfig c;
+    c.max_occluded_fraction = max_occluded_fraction;
+    MovingClusters mc(c);
+    VisibilityCheck vis;
+    PointCloud map;
+    for (const PointCloud& s : scans) {
+      mc.addScan(s, poseAt(0.f), {}), vis.addScan(s, poseAt(0.f));
+      for (const Eigen::Vector3f& p : s.xyz) map.push(p + Eigen::Vector3f(0.f, 0.f, 1.73f), 1.f);
+    }
+    const std::vector<uint8_t> dynamic = mc.dynamicFlags(map.xyz, {}, vis, stats);
+    size_t kept = 0, all = 0;
+    for (size_t i = 0; i < map.size(); ++i)
+      if (s1.contains(map.xyz[i], 0.05f)) ++all, kept += !dynamic[i];
+    EXPECT_GT(all, 200u);
+    return std::make_pair(kept, all);
+  };
+  MovingClusterStats on, off;
+  const auto [kept_on, all_on] = cleanedS1(0.5, &on);
+  const auto [kept_off, all_off] = cleanedS1(1.0, &off);
+  EXPECT_EQ(kept_on, all_on);
+  EXPECT_GT(on.hidden, 0u);
+  EXPECT_EQ(on.moving_clusters, 0u);
+  EXPECT_GT(off.moving_clusters, 0u);
+  EXPECT_LT(kept_off, all_off / 2);
 }
 
 TEST(MovingClusters, StaticCarsAreInPlaceAndNotMoving) {
@@ -111,7 +170,7 @@ TEST(MovingClusters, StaticCarsAreInPlaceAndNotMoving) {
   for (int k = 0; k < kScans; ++k)
     mc.addScan(castLaneScan(kEgoStep * k, {kParked}), poseAt(kEgoStep * k), {});
   MovingClusterStats stats;
-  const auto boxes = mc.movingBoxes(&stats);
+  const auto boxes = mc.movingBoxes(nullptr, &stats);
   EXPECT_EQ(stats.car_clusters, static_cast<size_t>(kScans));  // the parked car in every scan
   EXPECT_EQ(stats.moving_clusters, 0u);
   for (const auto& b : boxes) EXPECT_TRUE(b.empty());

@@ -118,8 +118,11 @@ TEST(VisibilityCheck, StrictGroundTestAndPropagationRemoveTheBoxBottoms) {
 }
 
 TEST(VisibilityCheck, RangeImagesOfUnfusedScansAlsoSeeThrough) {
-  // The appearing box is fused with scan 2 only; scan 1 is stored as a range image only.
-  MapFusion fusion;
+  // The appearing box is fused with scan 2 only; scan 1 is stored as a range image only, and is
+  // the only scan that sees through the box.
+  MapFusionConfig one_scan;
+  one_scan.visibility.min_see_through = 1;
+  MapFusion fusion(one_scan);
   fusion.addVisibilityScan(castScan(0.f, {kWall}), poseAt(0.f));
   fusion.insert(castScan(3.f, {kWall, kAppears}), poseAt(3.f));
   EXPECT_EQ(fusion.numScans(), 1u);

@@ -231,7 +231,13 @@ MapCleaning MapFusion::clean() const {
     }
     dynamic = s_->visibility.dynamicFlags(all.xyz, skip, &out.visibility);
     if (s_->movingEnabled()) {
-      const std::vector<uint8_t> moving = s_->moving.dynamicFlags(all.xyz, skip, s_->visibility, &out.moving);
+      // Road under a moving car is not the car, classified ground or not (a road above the ego's
+      // plane is not classified ground per scan).
+      std::vector<uint8_t> moving_skip = skip;
+      const float clearance = static_cast<float>(s_->config.moving.min_height_above_ground);
+      if (strict)
+        for (size_t i = 0; i < all.size(); ++i) moving_skip[i] = skip[i] || height[i] < clearance;
+      const std::vector<uint8_t> moving = s_->moving.dynamicFlags(all.xyz, moving_skip, s_->visibility, &out.moving);
       for (size_t i = 0; i < all.size(); ++i)
         if (moving[i] && !dynamic[i]) dynamic[i] = 1, ++out.visibility.removed;
       out.visibility.ms += out.moving.ms;
@@ -289,6 +295,7 @@ void MapFusion::writeOctree(const std::string& path) const {
 
 const octomap::OcTree& MapFusion::octree() const { return s_->tree; }
 const VisibilityCheck& MapFusion::visibility() const { return s_->visibility; }
+const MovingClusters& MapFusion::movingClusters() const { return s_->moving; }
 size_t MapFusion::numScans() const { return s_->scans; }
 size_t MapFusion::numVisibilityScans() const { return s_->visibility.numScans(); }
 const MapFusionConfig& MapFusion::config() const { return s_->config; }

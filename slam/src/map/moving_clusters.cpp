@@ -36,7 +36,11 @@ void MovingClusterConfig::read(ConfigReader& section) {
       .get("max_shift", max_shift, 0.0, 1000.0)
       .get("inflate", inflate, 0.0, 10.0)
       .get("inflate_bottom", inflate_bottom, 0.0, 10.0)
-      .get("min_static_seen", min_static_seen, 1, 1000);
+      .get("min_height_above_ground", min_height_above_ground, 0.0, 10.0)
+      .get("min_static_seen", min_static_seen, 1, 1000)
+      .get("min_seen_points", min_seen_points, 1, 100000)
+      .get("in_place_seen_fraction", in_place_seen_fraction, 0.0, 1.0)
+      .get("max_occluded_fraction", max_occluded_fraction, 0.0, 1.0);
 }
 
 MovingClusters::MovingClusters(const MovingClusterConfig& config) : config_(config) {
@@ -159,13 +163,14 @@ std::vector<ClusterBox> MovingClusters::carClusters(size_t k, size_t* all_cluste
     int& id = cluster_of[root];
     if (id < 0) {
       id = static_cast<int>(boxes.size());
-      boxes.push_back({pts[i], pts[i], Eigen::Vector3f::Zero(), 0});
+      boxes.push_back({pts[i], pts[i], Eigen::Vector3f::Zero(), 0, {}});
       truncated.push_back(0);
     }
     if ((pts[i] - origin).squaredNorm() > limit2) truncated[id] = 1;
     ClusterBox& b = boxes[id];
     b.lo = b.lo.cwiseMin(pts[i]), b.hi = b.hi.cwiseMax(pts[i]);
     b.centroid += pts[i], ++b.points;
+    b.members.push_back(pts[i]);
   }
   if (all_clusters) *all_clusters = boxes.size();
   std::vector<ClusterBox> cars;
@@ -176,17 +181,43 @@ std::vector<ClusterBox> MovingClusters::carClusters(size_t k, size_t* all_cluste
     const std::array<float, 3> e = sortedExtent(b);
     if (b.points >= config_.min_points && e[0] >= config_.min_length && e[0] <= config_.max_length &&
         e[1] <= config_.max_width && e[2] >= config_.min_height && e[2] <= config_.max_height)
-      cars.push_back(b);
+      cars.push_back(std::move(b));
   }
   return cars;
 }
 
-std::vector<std::vector<ClusterBox>> MovingClusters::movingBoxes(MovingClusterStats* stats) const {
+MovingClusters::Departure MovingClusters::departure(const ClusterBox& a, size_t kb,
+                                                   const VisibilityCheck& visibility) const {
+  int seen = 0, occluded = 0, other = 0;  // other: seen through or no return
+  for (const Eigen::Vector3f& p : a.members) {
+    switch (visibility.observeScan(kb, p)) {
+      case VisibilityCheck::Verdict::kSeen: ++seen; break;
+      case VisibilityCheck::Verdict::kOccluded: ++occluded; break;
+      case VisibilityCheck::Verdict::kThrough:
+      case VisibilityCheck::Verdict::kNoReturn: ++other; break;
+      default: break;
+    }
+  }
+  const int total = seen + occluded + other;
+  if (total < config_.min_seen_points) return Departure::kLeft;
+  if (config_.max_occluded_fraction < 1.0 && occluded > config_.max_occluded_fraction * total) return Departure::kHidden;
+  if (config_.in_place_seen_fraction < 1.0 && seen + other >= config_.min_seen_points &&
+      seen >= config_.in_place_seen_fraction * (seen + other))
+    return Departure::kStillThere;
+  return Departure::kLeft;
+}
+
+std::vector<std::vector<ClusterBox>> MovingClusters::movingBoxes(const VisibilityCheck* visibility,
+                                                                 MovingClusterStats* stats) const {
+  if (visibility && visibility->numScans() != scans_.size())
+    throw Error("MovingClusters::movingBoxes: the visibility check holds " + std::to_string(visibility->numScans()) +
+                " scans, not " + std::to_string(scans_.size()));
   const size_t n = scans_.size();
   std::vector<std::vector<ClusterBox>> cars(n);
   std::vector<size_t> all(n, 0);
   tbb::parallel_for(size_t{0}, n, [&](size_t k) { cars[k] = carClusters(k, &all[k]); });
   std::vector<std::vector<uint8_t>> moving(n);
+  size_t seen_in_place = 0, hidden = 0;
   for (size_t k = 0; k < n; ++k) moving[k].assign(cars[k].size(), 0);
   const float max_shift2 = static_cast<float>(config_.max_shift * config_.max_shift);
   const float shape = static_cast<float>(config_.max_shape_diff);
@@ -210,13 +241,25 @@ std::vector<std::vector<ClusterBox>> MovingClusters::movingBoxes(MovingClusterSt
             continue;
           if (s < best) best = s, best_j = j;
         }
-        if (!in_place && std::isfinite(best) && best > config_.min_shift) moving[ka][i] = 1, moving[kb][best_j] = 1;
+        if (in_place || !std::isfinite(best) || best <= config_.min_shift) continue;
+        // A static object that scan kb clustered differently is still seen where it was; one that
+        // scan kb could not see may have stayed (moving_clusters.hpp).
+        if (visibility) {
+          const Departure d = departure(a, kb, *visibility);
+          if (d != Departure::kLeft) {
+            ++(d == Departure::kStillThere ? seen_in_place : hidden);
+            continue;
+          }
+        }
+        moving[ka][i] = 1, moving[kb][best_j] = 1;
       }
     }
   }
   std::vector<std::vector<ClusterBox>> out(n);
   MovingClusterStats s;
   s.scans = n;
+  s.seen_in_place = seen_in_place;
+  s.hidden = hidden;
   for (size_t k = 0; k < n; ++k) {
     s.clusters += all[k];
     s.car_clusters += cars[k].size();
@@ -238,7 +281,7 @@ std::vector<uint8_t> MovingClusters::dynamicFlags(const std::vector<Eigen::Vecto
                 " scans, not " + std::to_string(scans_.size()));
   Stopwatch watch;
   MovingClusterStats s;
-  const std::vector<std::vector<ClusterBox>> boxes = movingBoxes(&s);
+  const std::vector<std::vector<ClusterBox>> boxes = movingBoxes(&visibility, &s);
   // Horizontal grid of the inflated boxes: cell -> (scan, box) entries.
   const float pad = static_cast<float>(config_.inflate), pad_bottom = static_cast<float>(config_.inflate_bottom);
   const float cell = 2.0f, inv_cell = 1.0f / cell;

@@ -119,6 +119,8 @@ class MapFusion {
   const octomap::OcTree& octree() const;
   /// The stored range images and the see-through test.
   const VisibilityCheck& visibility() const;
+  /// The LiDAR moving-cluster step's stored scans (empty unless fusion.moving is enabled).
+  const MovingClusters& movingClusters() const;
   size_t numScans() const;
   /// Range images stored for the visibility check (fused scans + addVisibilityScan's).
   size_t numVisibilityScans() const;

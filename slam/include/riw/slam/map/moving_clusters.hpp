@@ -6,7 +6,9 @@
 // clusters are associated between consecutive stored scans. A static object does not move in
 // the world, so a cluster whose best same-shape partner in the neighbouring scan is displaced by
 // more than min_shift (per axis the smallest of the min-face, max-face and centre shifts, which
-// tolerates partial views) while none is in place is moving. Map voxels inside a moving
+// tolerates partial views) while none is in place is moving, unless the neighbouring scan's range
+// image measured most of the cluster's points where they were (the object is still there and was
+// only clustered differently, or cut differently by an occlusion shadow). Map voxels inside a moving
 // cluster's (slightly inflated) box are dynamic unless some stored scan saw them occupied while
 // no moving cluster box covered them: this catches platoon cars whose place is refilled by the
 // next car, so that no scan ever sees through it.
@@ -27,10 +29,10 @@ namespace riw::slam {
 class VisibilityCheck;
 
 struct MovingClusterConfig {
-  /// Off by default: on the synthetic jam (oracle masks, fog) it lifts DA 96.89 -> 99.15 % at SA
-  /// 99.86 % (urban static SA 99.86 -> 99.85 %), but on kitti-mini 07 / 01 the map SA drops to
-  /// 98.3 / 97.3 %: occlusion shadows cut static walls into car-sized pieces that move with the ego.
-  bool enabled = false;
+  /// Needs fusion.visibility. Synthetic jam with oracle masks (compare, estimated poses): DA
+  /// 96.89 -> 99.04 % at SA 99.86 %; kitti-mini at ground-truth poses: SA unchanged on 07, -0.02
+  /// points on 01 (bench_visibility_sequence).
+  bool enabled = true;
   double voxel = 0.2;           // m, voxel of the stored non-ground points
   double max_range = 40.0;      // m; clusters reaching beyond it (cut by the range limit, so they
                                 // move with the ego) are not car-sized; points stored to +2 m
@@ -48,9 +50,21 @@ struct MovingClusterConfig {
   double max_shift = 6.0;       // m, association radius (centroids, horizontal)
   double inflate = 0.3;         // m, box inflation (sides and top)
   double inflate_bottom = 0.1;  // m
+  /// Map points lower than this above the map's local ground (map_ground_height.hpp) are never
+  /// flagged by the step: the road under a car (used by MapFusion::clean with the strict ground test).
+  double min_height_above_ground = 0.15;  // m
   /// A point inside a moving box is kept when at least this many scans saw it while none of
   /// their moving boxes covered it.
   int min_static_seen = 2;  // jam: 1 -> DA 97.64 %, 2 -> 97.98 % (car-sized limits 2-7 x 1-2 m)
+  /// Whether cluster a of scan ka left its place by scan kb, from kb's range image at a's points.
+  /// More than max_occluded_fraction of them occluded: kb could not see the place, so the shift
+  /// proves nothing (a static object behind a passing car). Otherwise, at least
+  /// in_place_seen_fraction of the rest measured at their ranges (not seen through, not
+  /// missing): a is still there, a static object that kb clustered or an occlusion shadow cut
+  /// differently. Either way a is not moving. >= 1 disables a test.
+  double max_occluded_fraction = 0.5;
+  double in_place_seen_fraction = 0.9;
+  int min_seen_points = 3;  // fewer points with a verdict: the tests do not apply
 
   void read(ConfigReader& section);
 };
@@ -60,6 +74,10 @@ struct MovingClusterStats {
   size_t clusters = 0;         // all clusters of all scans
   size_t car_clusters = 0;     // car-sized
   size_t moving_clusters = 0;
+  // Shifted same-shape pairs not moving because the other scan saw the cluster in place / could
+  // not see its place:
+  size_t seen_in_place = 0;
+  size_t hidden = 0;
   size_t candidates = 0;       // map points inside a moving box
   size_t removed = 0;           // flagged (VisibilityStats::removed counts those not seen through too)
   double ms = 0;
@@ -69,6 +87,7 @@ struct ClusterBox {
   Eigen::Vector3f lo, hi;
   Eigen::Vector3f centroid;
   int points = 0;
+  std::vector<Eigen::Vector3f> members;  // the cluster's stored voxel centroids (world frame)
 };
 
 class MovingClusters {
@@ -82,8 +101,10 @@ class MovingClusters {
 
   /// Car-sized clusters of stored scan k (world frame).
   std::vector<ClusterBox> carClusters(size_t k, size_t* all_clusters = nullptr) const;
-  /// Per stored scan, the boxes of its clusters found moving.
-  std::vector<std::vector<ClusterBox>> movingBoxes(MovingClusterStats* stats = nullptr) const;
+  /// Per stored scan, the boxes of its clusters found moving. With `visibility` (holding the
+  /// same scans in the same order) a cluster that the other scan saw in place is not moving.
+  std::vector<std::vector<ClusterBox>> movingBoxes(const VisibilityCheck* visibility = nullptr,
+                                                   MovingClusterStats* stats = nullptr) const;
 
   /// One flag per point (1 = dynamic): inside an inflated moving box of some scan and not seen
   /// (VisibilityCheck::observeScan) by any scan none of whose moving boxes covers it.
@@ -95,6 +116,9 @@ class MovingClusters {
   const MovingClusterConfig& config() const { return config_; }
 
  private:
+  enum class Departure { kLeft, kStillThere, kHidden };
+  Departure departure(const ClusterBox& a, size_t kb, const VisibilityCheck& visibility) const;
+
   MovingClusterConfig config_;
   std::vector<std::vector<Eigen::Vector3f>> scans_;  // voxel centroids, world frame
   std::vector<Eigen::Vector3f> origins_;             // sensor position per scan

@@ -30,7 +30,8 @@ struct VisibilityConfig {
   int half_window = 1;           // pixels; the measured range is the minimum over (2 h + 1)^2 pixels
   double margin = 0.5;           // m, see-through margin ...
   double margin_ratio = 0.02;    // ... or this fraction of the range, whichever is larger
-  int min_see_through = 1;       // scans that must see through a point
+  int min_see_through = 2;       // scans that must see through a point (kitti-mini at GT, 1 -> 2:
+                                 // SA 99.19 -> 99.26 % (07), 99.04 -> 99.21 % (01); jam DA -0.08)
   double min_see_through_fraction = 0.3;  // of the scans that saw it or through it (SA under
                                           // pose error; jam at GT poses: DA -0.05, SA +0.05 points)
   bool test_ground = false;      // ground voxels (grazing rays) are kept untested by default
@@ -45,7 +46,8 @@ struct VisibilityConfig {
   // above the local ground and not strict ground, are removed too. 0 = off.
   double propagate_max_drop = 0.5;    // m; 0 = off
   int propagate_radius_cells = 1;
-  double propagate_max_height = 0.6;  // m
+  double propagate_max_height = 0.45;  // m; kitti-mini 07 at GT: 0.6 -> SA 98.97 %, 0.45 -> 99.19 %
+                                       // (static objects under mixed-pixel points), jam DA -0.02
 
   /// Keys as the fields above (the image geometry inline).
   void read(ConfigReader& section);
