@@ -3,11 +3,13 @@
 //   riwslam map-eval --map MAP.pcd --sequence DIR/sequences/XX --poses POSES.txt
 //                    [--tolerance 0.05] [--voxel V] [--max-range 50] [--step N] [--frames N]
 //                    [--keyframes MAPS/pcd] [--export-gt GT.pcd] [--json]
+// The poses file needs a pose for each scored frame (with --frames N: the first N).
 // The poses are KITTI camera-0 poses; the map is in the first frame's velodyne frame (as riwslam's maps
 // and the DynamicMap_Benchmark's). --keyframes scores against the scans the map was built from.
 #include <riw/core/error.hpp>
 #include <riw/core/log.hpp>
 #include <riw/core/progress.hpp>
+#include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/slam/map/map_evaluation.hpp>
 #include <riw/slam/map/map_exporter.hpp>
@@ -73,10 +75,15 @@ std::string percent(double fraction) {
 
 int runMapEval(const MapEvalOptions& opt) {
   const LoadedMap map = loadMap(opt.map);
-  const KittiSequence seq = KittiSequence::open(opt.sequence, opt.poses);
+  // The poses need to cover only the frames scored (--frames, --keyframes), not the whole sequence.
+  const KittiSequence seq = KittiSequence::open(opt.sequence, "", false);
   if (!seq.hasLabels())
     throwFileError(seq.directory() + "/labels", 0, "no SemanticKITTI labels (map-eval needs labels/NNNNNN.label)");
-  if (seq.groundTruth().empty()) throwFileError(opt.poses, 0, "no poses");
+  const std::vector<SE3> poses = kitti::readPoses(opt.poses);
+  if (poses.empty()) throwFileError(opt.poses, 0, "no poses");
+  if (poses.size() > seq.size())
+    throwFileError(opt.poses, 0, "has " + std::to_string(poses.size()) + " poses for " + std::to_string(seq.size()) +
+                                     " frames");
 
   slam::MapEvalConfig config;
   config.tolerance = opt.tolerance;
@@ -100,9 +107,12 @@ int runMapEval(const MapEvalOptions& opt) {
   Progress progress("map-eval ground truth", frames.size());
   for (const size_t i : frames) {
     if (i >= seq.size()) throwFileError(opt.keyframes, 0, "frame " + std::to_string(i) + " is not in the sequence");
+    if (i >= poses.size())
+      throwFileError(opt.poses, 0, "has " + std::to_string(poses.size()) + " poses; frame " + std::to_string(i) +
+                                       " needs one (score fewer frames with --frames)");
     const Frame frame = seq.load(i, what);
     // riwslam's maps (and the DynamicMap_Benchmark's) live in the first frame's velodyne frame.
-    gt.addScan(frame.scan, slam::kittiVelodyneWorldPose(seq.groundTruth()[i], Tr));
+    gt.addScan(frame.scan, slam::kittiVelodyneWorldPose(poses[i], Tr));
     progress.tick();
   }
   progress.done();

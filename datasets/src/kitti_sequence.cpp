@@ -53,7 +53,7 @@ bool isFile(const std::string& p) {
 
 }  // namespace
 
-KittiSequence KittiSequence::open(const std::string& dir_in, const std::string& gt_path) {
+KittiSequence KittiSequence::open(const std::string& dir_in, const std::string& gt_path, bool load_ground_truth) {
   KittiSequence seq;
   std::string dir = dir_in;
   while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
@@ -98,8 +98,8 @@ KittiSequence KittiSequence::open(const std::string& dir_in, const std::string& 
                                         std::to_string(n) + " frames");
   }
 
-  std::string poses = gt_path;
-  if (poses.empty()) {
+  std::string poses = load_ground_truth ? gt_path : "";
+  if (poses.empty() && load_ground_truth) {
     const std::string guess = (fs::path(dir).parent_path().parent_path() / "poses" / (seq.name_ + ".txt")).string();
     if (isFile(guess)) poses = guess;
   }

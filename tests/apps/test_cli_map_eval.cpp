@@ -148,7 +148,21 @@ TEST(CliMapEval, BadInputNamesTheFile) {
   test::writeFile(tmp.file("short.txt"), "1 0 0 0 0 1 0 0 0 0 1 0\n");
   auto poses = runCli("map-eval --map " + map + " --sequence " + s.dir + " --poses " + tmp.file("short.txt"));
   EXPECT_EQ(poses.exit_code, 1);
-  EXPECT_NE(poses.err.find("short.txt"), std::string::npos) << poses.err;
+  EXPECT_NE(poses.err.find("short.txt: has 1 poses; frame 1 needs one"), std::string::npos) << poses.err;
+  // Poses for the scored frames suffice: frame 0 sees 100 static and 50 moving points.
+  auto first = runCli("map-eval --map " + map + " --sequence " + s.dir + " --poses " + tmp.file("short.txt") +
+                      " --frames 1 --json");
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const nlohmann::json j = nlohmann::json::parse(first.out);
+  EXPECT_EQ(j["frames_used"], 1);
+  EXPECT_EQ(j["gt_static"], 100);
+  EXPECT_EQ(j["gt_dynamic"], 50);
+  EXPECT_NEAR(j["SA"].get<double>(), 90.0, 1e-9);
+  EXPECT_NEAR(j["DA"].get<double>(), 90.0, 1e-9);
+  test::writeFile(tmp.file("long.txt"), "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1 0\n");
+  auto extra = runCli("map-eval --map " + map + " --sequence " + s.dir + " --poses " + tmp.file("long.txt"));
+  EXPECT_EQ(extra.exit_code, 1);
+  EXPECT_NE(extra.err.find("long.txt: has 3 poses for 2 frames"), std::string::npos) << extra.err;
 
   std::filesystem::remove(s.dir + "/labels/000001.label");
   auto labels = runCli("map-eval --map " + map + " --sequence " + s.dir + " --poses " + s.poses);

@@ -36,8 +36,8 @@ class KittiSequence {
   /// gt_path when given. The frame list is velodyne/NNNNNN.bin (image_2/NNNNNN.png for
   /// camera-only sequences) and must be 0..N-1. Throws riw::Error naming the file when calib.txt
   /// is unusable, a frame is missing from velodyne/, image_2/ or labels/, or times.txt / the
-  /// poses do not have N entries.
-  static KittiSequence open(const std::string& dir, const std::string& gt_path = "");
+  /// poses do not have N entries. load_ground_truth = false skips the poses (groundTruth() empty).
+  static KittiSequence open(const std::string& dir, const std::string& gt_path = "", bool load_ground_truth = true);
 
   size_t size() const { return num_frames_; }
   const std::string& directory() const { return dir_; }
