@@ -5,7 +5,9 @@
 // breakdown of the main thread and of the background workers.
 //   ./build/apps/riwslam synth --out /tmp/bench/urban --frames 400 --seed 21 --scenario urban --moving 0
 //   RIW_PIPELINE_SEQUENCE=/tmp/bench/urban/sequences/00 [RIW_PIPELINE_FRAMES=400]
-//   [RIW_PIPELINE_SEGMENTER=oracle] [RIW_PIPELINE_IMAGES=image_2_fog] ./build/tests/bench_pipeline
+//   [RIW_PIPELINE_SEGMENTER=oracle] [RIW_PIPELINE_IMAGES=image_2_fog] [RIW_PIPELINE_CONFIG=run.yaml]
+//   ./build/tests/bench_pipeline
+#include <riw/core/config.hpp>
 #include <riw/core/timing.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/segmentation/oracle_segmenter.hpp>
@@ -55,8 +57,14 @@ void BM_PipelineVisualLidarWithFusion(benchmark::State& state) {
     frames.push_back(seq.load(i, content));
     load.add("load", w.elapsedMs());
   }
+  slam::PipelineConfig config;
+  if (const std::string yaml = env("RIW_PIPELINE_CONFIG", ""); !yaml.empty()) {  // as `riwslam run --config`
+    ConfigReader reader = ConfigReader::fromFile(yaml);
+    config = slam::PipelineConfig::fromConfig(reader);
+    reader.finish();
+  }
   for (auto _ : state) {
-    slam::Pipeline pipeline(slam::PipelineConfig{}, seq.calibration(), seq.imageSize(),
+    slam::Pipeline pipeline(config, seq.calibration(), seq.imageSize(),
                             segmenter == "oracle" ? std::make_unique<OracleSegmenter>() : nullptr);
     Stopwatch wall;
     for (size_t i = 0; i < n; ++i) {
@@ -77,6 +85,10 @@ void BM_PipelineVisualLidarWithFusion(benchmark::State& state) {
                 n, pipeline.keyframeReports().size(), per_frame, load.stats("load").mean);
     printStages("main thread", pipeline.timings(), static_cast<double>(n));
     printStages("background", pipeline.backgroundTimings(), static_cast<double>(n));
+    StageTimings lidar;  // LiDAR mapping's own stages on the keyframes
+    for (const slam::KeyframeReport& k : pipeline.keyframeReports())
+      for (const auto& [stage, ms] : k.lidar.timings_ms) lidar.add(stage, ms);
+    printStages("lidar mapping on keyframes", lidar, static_cast<double>(n));
   }
 }
 BENCHMARK(BM_PipelineVisualLidarWithFusion)->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include "test_support.hpp"
 
 namespace riw::slam {
@@ -21,9 +24,8 @@ struct RunResult {
 };
 
 RunResult runOn(const std::string& seq_name, std::unique_ptr<MotionSegmenter> segmenter,
-                PipelineMode mode = PipelineMode::kVisualLidar) {
+                PipelineMode mode = PipelineMode::kVisualLidar, PipelineConfig config = {}) {
   const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/" + seq_name));
-  PipelineConfig config;
   config.mode = mode;
   Pipeline pipeline(config, seq.calibration(), seq.imageSize(), std::move(segmenter));
   FrameContent content;
@@ -83,6 +85,41 @@ TEST(Pipeline, OracleMasksRemoveMovingCarsOnTheHighwayWithoutHurtingTracking) {
     for (const auto& k : oracle.keyframes) c += k.dynamic.cluster_removed;
     return c;
   }());
+}
+
+/// The oracle, answering only after `delay_ms`: a slow network.
+class SlowOracle : public MotionSegmenter {
+ public:
+  explicit SlowOracle(int delay_ms) : delay_ms_(delay_ms) {}
+  std::string name() const override { return "slow-oracle"; }
+  InstanceMasks segment(const cv::Mat& a, const cv::Mat& b, const SegmentationContext& ctx) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms_));
+    return oracle_.segment(a, b, ctx);
+  }
+
+ private:
+  int delay_ms_;
+  OracleSegmenter oracle_;
+};
+
+// On 07 the keyframes stay good references, so masks are taken when ready: without
+// deterministic_masks the slow oracle's poses differ from frame 8 on.
+TEST(Pipeline, DeterministicMasksMakeTheResultIndependentOfTheSegmentersSpeed) {
+  RIW_REQUIRE_SHARED_DATA();
+  PipelineConfig config;
+  config.deterministic_masks = true;
+  const RunResult fast = runOn("07", std::make_unique<OracleSegmenter>(), PipelineMode::kVisualLidar, config);
+  const RunResult slow = runOn("07", std::make_unique<SlowOracle>(150), PipelineMode::kVisualLidar, config);
+  ASSERT_EQ(fast.poses.size(), 10u);
+  ASSERT_EQ(slow.poses.size(), fast.poses.size());
+  ASSERT_EQ(slow.keyframes.size(), fast.keyframes.size());
+  for (size_t i = 0; i < fast.poses.size(); ++i)
+    EXPECT_EQ(fast.poses[i].matrix(), slow.poses[i].matrix()) << "frame " << i;
+  for (size_t k = 0; k < fast.keyframes.size(); ++k) {
+    EXPECT_EQ(fast.keyframes[k].frame, slow.keyframes[k].frame);
+    EXPECT_EQ(fast.keyframes[k].dynamic.mask_removed, slow.keyframes[k].dynamic.mask_removed);
+  }
+  EXPECT_LT(relativePoseErrorFrames(groundTruth("07"), fast.poses).trans_rmse_m, 0.010);
 }
 
 TEST(Pipeline, LidarModeRunsLidarOdometryOnEveryFrame) {

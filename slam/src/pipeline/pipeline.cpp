@@ -34,6 +34,7 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   root.get("visibility_min_distance", c.visibility_min_distance, 0.0, 1000.0);
   root.get("window_refinement", c.window_refinement);
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
+  root.get("deterministic_masks", c.deterministic_masks);
   root.get("oracle_full_scan", c.oracle_full_scan);
   root.get("hypothesis_disagreement_m", c.hypothesis_disagreement_m, 0.0, 1000.0);
   root.get("keyframe_plane_voxel", c.keyframe_plane_voxel, 0.0, 10.0);
@@ -342,7 +343,8 @@ struct Pipeline::Impl {
         continue;
       }
       if (!p.submitted) return;
-      std::optional<SegmentationResult> res = segmenter->poll(p.frame);
+      std::optional<SegmentationResult> res;
+      if (!config.deterministic_masks) res = segmenter->poll(p.frame);
       if (!res && (force || p.waited >= config.max_segmentation_lag)) {
         ScopedStage s(timings, "segmentation_wait");
         res = segmenter->wait(p.frame);

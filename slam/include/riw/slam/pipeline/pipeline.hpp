@@ -59,6 +59,11 @@ struct PipelineConfig {
   double keyframe_plane_voxel = 0.7;
   bool window_refinement = true;   // sliding-window photometric refinement of every frame
   int max_segmentation_lag = 2;    // frames a keyframe may wait for its masks before tracking waits
+  /// Keyframes take their masks exactly max_segmentation_lag frames after the keyframe (or when
+  /// tracking needs them sooner), never as soon as they happen to be ready: the results no longer
+  /// depend on the segmenter's speed or the machine's load and repeat run to run (comparisons,
+  /// tests). Tracking then waits for slow segmenters.
+  bool deterministic_masks = false;
   /// Oracle only: also flag labelled moving points outside the camera's view (a 360-degree
   /// oracle); off by default so the oracle measures what image masks can do.
   bool oracle_full_scan = false;
@@ -68,7 +73,8 @@ struct PipelineConfig {
   double hypothesis_disagreement_m = 0.15;
 
   /// Reads keys mode, fuse_map, fusion_min_distance, visibility_min_distance, window_refinement,
-  /// max_segmentation_lag, oracle_full_scan, hypothesis_disagreement_m, keyframe_plane_voxel and
+  /// max_segmentation_lag, deterministic_masks, oracle_full_scan, hypothesis_disagreement_m,
+  /// keyframe_plane_voxel and
   /// the sections above.
   /// The caller calls finish() on the root reader.
   static PipelineConfig fromConfig(ConfigReader& root);
