@@ -8,7 +8,8 @@
 // more than min_shift (per axis the smallest of the min-face, max-face and centre shifts, which
 // tolerates partial views) while none is in place is moving, unless the neighbouring scan's range
 // image measured most of the cluster's points where they were (the object is still there and was
-// only clustered differently, or cut differently by an occlusion shadow). Map voxels inside a moving
+// only clustered differently, or cut differently by an occlusion shadow) or could not see them
+// (occluded by something nearer, so the shift proves nothing). Map voxels inside a moving
 // cluster's (slightly inflated) box are dynamic unless some stored scan saw them occupied while
 // no moving cluster box covered them: this catches platoon cars whose place is refilled by the
 // next car, so that no scan ever sees through it.
@@ -30,8 +31,8 @@ class VisibilityCheck;
 
 struct MovingClusterConfig {
   /// Needs fusion.visibility. Synthetic jam with oracle masks (compare, estimated poses): DA
-  /// 96.89 -> 99.04 % at SA 99.86 %; kitti-mini at ground-truth poses: SA unchanged on 07, -0.02
-  /// points on 01 (bench_visibility_sequence).
+  /// 96.6 -> 99.1 % at SA 99.92 %; kitti-mini at ground-truth poses (KittiMiniMaps test): the
+  /// same SA with and without the step (99.17 % on 07, 99.13 % on 01).
   bool enabled = true;
   double voxel = 0.2;           // m, voxel of the stored non-ground points
   double max_range = 40.0;      // m; clusters reaching beyond it (cut by the range limit, so they
@@ -102,7 +103,8 @@ class MovingClusters {
   /// Car-sized clusters of stored scan k (world frame).
   std::vector<ClusterBox> carClusters(size_t k, size_t* all_clusters = nullptr) const;
   /// Per stored scan, the boxes of its clusters found moving. With `visibility` (holding the
-  /// same scans in the same order) a cluster that the other scan saw in place is not moving.
+  /// same scans in the same order) a cluster that the other scan saw in place, or could not see,
+  /// is not moving.
   std::vector<std::vector<ClusterBox>> movingBoxes(const VisibilityCheck* visibility = nullptr,
                                                    MovingClusterStats* stats = nullptr) const;
 
