@@ -88,7 +88,8 @@ void BM_GroundClassification(benchmark::State& state) {
 BENCHMARK(BM_GroundClassification)->Unit(benchmark::kMillisecond);
 
 // One keyframe insert into a map that already holds the previous keyframes (frames cycle 0..9).
-// Argument: ray_voxel in decimetres (0 = one ray per occupied 0.2 m leaf).
+// Argument: ray_voxel in decimetres (0 = one ray per occupied 0.2 m leaf; 10 = the pipeline's).
+// Poses in the first frame's velodyne world (z up), as the pipeline's.
 void BM_MapFusion_InsertKeyframe(benchmark::State& state) {
   const Data* d = data();
   if (!d) {
@@ -103,14 +104,14 @@ void BM_MapFusion_InsertKeyframe(benchmark::State& state) {
   size_t k = 0, rays = 0;
   for (auto _ : state) {
     const Frame& f = d->frames[k % d->frames.size()];
-    const slam::FusionInsertStats s = fusion.insert(f.scan, d->seq.groundTruth()[f.index] * Tr);
+    const slam::FusionInsertStats s = fusion.insert(f.scan, Tr.inverse() * d->seq.groundTruth()[f.index] * Tr);
     rays += s.rays;
     ++k;
   }
   state.counters["rays_per_scan"] = static_cast<double>(rays) / static_cast<double>(state.iterations());
   state.counters["points_per_scan"] = static_cast<double>(d->frames[0].scan.size());
 }
-BENCHMARK(BM_MapFusion_InsertKeyframe)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK(BM_MapFusion_InsertKeyframe)->Arg(0)->Arg(4)->Arg(10)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 void BM_MapFusion_CleanedMap(benchmark::State& state) {
   const Data* d = data();
@@ -120,7 +121,7 @@ void BM_MapFusion_CleanedMap(benchmark::State& state) {
   }
   slam::MapFusion fusion;
   const SE3& Tr = d->seq.calibration().T_cam0_velo;
-  for (const Frame& f : d->frames) fusion.insert(f.scan, d->seq.groundTruth()[f.index] * Tr);
+  for (const Frame& f : d->frames) fusion.insert(f.scan, Tr.inverse() * d->seq.groundTruth()[f.index] * Tr);
   size_t n = 0;
   for (auto _ : state) n = fusion.cleanedMap().size();
   state.counters["map_points"] = static_cast<double>(n);

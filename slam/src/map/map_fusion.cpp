@@ -9,6 +9,7 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace riw::slam {
@@ -171,7 +172,15 @@ FusionInsertStats MapFusion::State::fuse(const PointCloud& scan, const Eigen::Ve
   // Rays: leaves along each ray up to free_margin before its endpoint are observed free, the
   // endpoint leaves occupied (as OcTree::computeUpdate, with the margin); leaves that are
   // endpoints or ground in this scan are never marked free by it.
-  octomap::KeySet free_cells;
+  // Free leaves are collected as packed keys, sorted and deduplicated (cheaper than a hash set
+  // for the ~10^5-10^6 leaves a scan's rays cross).
+  auto pack = [](const octomap::OcTreeKey& k) {
+    return (static_cast<uint64_t>(k[0]) << 32) | (static_cast<uint64_t>(k[1]) << 16) | k[2];
+  };
+  auto unpack = [](uint64_t v) {
+    return octomap::OcTreeKey(static_cast<uint16_t>(v >> 32), static_cast<uint16_t>(v >> 16), static_cast<uint16_t>(v));
+  };
+  std::vector<uint64_t> free_cells;
   octomap::KeyRay ray;
   const octomap::point3d origin_pt(o.x(), o.y(), o.z());
   const double margin = config.free_margin;
@@ -180,14 +189,19 @@ FusionInsertStats MapFusion::State::fuse(const PointCloud& scan, const Eigen::Ve
     const double length = d.norm();
     if (length <= margin) continue;
     const octomap::point3d stop = origin_pt + d * static_cast<float>((length - margin) / length);
-    if (tree.computeRayKeys(origin_pt, stop, ray)) free_cells.insert(ray.begin(), ray.end());
+    if (tree.computeRayKeys(origin_pt, stop, ray))
+      for (const octomap::OcTreeKey& k : ray) free_cells.push_back(pack(k));
   }
+  std::sort(free_cells.begin(), free_cells.end());
+  free_cells.erase(std::unique(free_cells.begin(), free_cells.end()), free_cells.end());
   // Each eager update refreshes its 16 ancestors; when that is more work than one pass over
   // the whole tree, update the leaves lazily and the inner nodes once afterwards.
   const size_t updates = free_cells.size() + ray_keys.size() + ground_keys.size();
   const bool lazy = updates * tree.getTreeDepth() > tree.size();
-  for (const octomap::OcTreeKey& k : free_cells)
+  for (const uint64_t v : free_cells) {
+    const octomap::OcTreeKey k = unpack(v);
     if (!ground_keys.count(k) && !ray_keys.count(k)) tree.updateNode(k, false, lazy);
+  }
   for (const octomap::OcTreeKey& k : ray_keys) tree.updateNode(k, true, lazy);
   for (const octomap::OcTreeKey& k : ground_keys)
     if (!ray_keys.count(k)) tree.updateNode(k, true, lazy);
