@@ -81,6 +81,7 @@ struct Pipeline::Impl {
   cv::Size image_size;
   SE3 T_cam2_velo, T_velo_cam2;
   lidar::LidarOdometry lidar;
+  std::shared_ptr<const PointCloud> first_scan;  // until the second frame's motion bootstrap
   std::optional<DynamicFilter> dynamic;  // visual-lidar mode (it needs the image size)
   std::unique_ptr<visual::DirectTracker> tracker;
   visual::KeyframeSelector selector;
@@ -365,9 +366,11 @@ struct Pipeline::Impl {
       keyframe_pose[f.index] = SE3();
       fr.keyframe = true;
       frames.push_back(fr);
+      first_scan = std::make_shared<PointCloud>(f.scan);
       insertKeyframe(f, T_velo_cam2);
       return;
     }
+    if (first_scan) bootstrapMotion(f);
     // Segmentation of the pending keyframe (needs this image) runs while this frame is tracked.
     for (Pending& p : pending) {
       if (!p.submitted) submit(p, f.image);
@@ -403,6 +406,20 @@ struct Pipeline::Impl {
     frames.push_back(fr);
     tryPromote(false);
     if (fr.keyframe) insertKeyframe(f, T_world_cam);
+  }
+
+  /// The second frame has no motion prior, and photometric alignment converges only within a
+  /// fraction of a metre of the truth while a car moves up to ~3 m per frame (the tracker would
+  /// then lock onto "no motion"). The LiDAR registers it to the first scan without a prior (LOAM's
+  /// coarse association gates, as lidar mode's second frame) and seeds the motion model.
+  void bootstrapMotion(const PipelineFrame& f) {
+    ScopedStage s(timings, "motion_bootstrap");
+    lidar::LidarOdometry scan_to_scan(lidarConfigFor(config));
+    scan_to_scan.process(*first_scan);
+    const lidar::LidarFrameResult r = scan_to_scan.process(f.scan);
+    first_scan.reset();
+    if (!r.converged) return;  // tracking starts from "no motion", as without the bootstrap
+    tracker->setMotion(r.pose.inverse() * T_velo_cam2, T_velo_cam2);  // frame 0 is the world origin
   }
 
   /// A new keyframe waits in `pending` for its masks; mapping, fusion and its entry into the
