@@ -4,6 +4,7 @@
 // world-frame shift between stored scans removes them, while a parked car and a wall (static:
 // in place in every scan) are kept whole.
 #include <riw/core/config.hpp>
+#include <riw/core/error.hpp>
 #include <riw/slam/map/map_fusion.hpp>
 #include <riw/slam/map/moving_clusters.hpp>
 #include <riw/slam/map/visibility_check.hpp>
@@ -177,11 +178,22 @@ TEST(MovingClusters, StaticCarsAreInPlaceAndNotMoving) {
 }
 
 TEST(MovingClusters, ConfigKeys) {
-  ConfigReader reader = ConfigReader::fromString("enabled: false\nmin_shift: 1.5\n");
+  ConfigReader reader = ConfigReader::fromString(
+      "enabled: false\nmin_shift: 1.5\nin_place_seen_fraction: 0.8\nmax_occluded_fraction: 0.6\n"
+      "min_seen_points: 7\nmin_height_above_ground: 0.2\n");
   MovingClusterConfig c;
   c.read(reader);
   EXPECT_FALSE(c.enabled);
   EXPECT_DOUBLE_EQ(c.min_shift, 1.5);
+  EXPECT_DOUBLE_EQ(c.in_place_seen_fraction, 0.8);
+  EXPECT_DOUBLE_EQ(c.max_occluded_fraction, 0.6);
+  EXPECT_EQ(c.min_seen_points, 7);
+  EXPECT_DOUBLE_EQ(c.min_height_above_ground, 0.2);
+  ConfigReader out_of_range = ConfigReader::fromString("in_place_seen_fraction: 1.5\n");
+  MovingClusterConfig d;
+  EXPECT_THROW(d.read(out_of_range), Error);
+  // The section sits under fusion, on by default.
+  EXPECT_TRUE(MapFusionConfig{}.moving.enabled);
 }
 
 }  // namespace

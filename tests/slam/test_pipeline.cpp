@@ -133,8 +133,9 @@ TEST(Pipeline, ConfigSectionsAndUnknownKeys) {
   ConfigReader reader = ConfigReader::fromString(R"(
 mode: lidar
 max_segmentation_lag: 4
+deterministic_masks: true
 keyframes: {max_interval: 3}
-fusion: {resolution: 0.3}
+fusion: {resolution: 0.3, moving: {enabled: false}}
 )",
                                                  "pipeline.yaml");
   const PipelineConfig c = PipelineConfig::fromConfig(reader);
@@ -143,6 +144,9 @@ fusion: {resolution: 0.3}
   EXPECT_EQ(c.max_segmentation_lag, 4);
   EXPECT_EQ(c.keyframes.max_interval, 3);
   EXPECT_DOUBLE_EQ(c.fusion.resolution, 0.3);
+  EXPECT_TRUE(c.deterministic_masks);
+  EXPECT_FALSE(PipelineConfig{}.deterministic_masks);
+  EXPECT_FALSE(c.fusion.moving.enabled);
   ConfigReader bad = ConfigReader::fromString("keyframes: {max_intervall: 3}\n", "pipeline.yaml");
   PipelineConfig::fromConfig(bad);
   try {
