@@ -247,11 +247,14 @@ MapCleaning MapFusion::clean() const {
     if (s_->movingEnabled()) {
       // Road under a moving car is not the car, classified ground or not (a road above the ego's
       // plane is not classified ground per scan).
-      std::vector<uint8_t> moving_skip = skip;
+      std::vector<uint8_t> moving_skip;
       const float clearance = static_cast<float>(s_->config.moving.min_height_above_ground);
-      if (strict)
+      if (strict) {
+        moving_skip.resize(all.size());
         for (size_t i = 0; i < all.size(); ++i) moving_skip[i] = skip[i] || height[i] < clearance;
-      const std::vector<uint8_t> moving = s_->moving.dynamicFlags(all.xyz, moving_skip, s_->visibility, &out.moving);
+      }
+      const std::vector<uint8_t> moving =
+          s_->moving.dynamicFlags(all.xyz, strict ? moving_skip : skip, s_->visibility, &out.moving);
       for (size_t i = 0; i < all.size(); ++i)
         if (moving[i] && !dynamic[i]) dynamic[i] = 1, ++out.visibility.removed;
       out.visibility.ms += out.moving.ms;

@@ -94,38 +94,32 @@ float partialShift(const ClusterBox& a, const ClusterBox& b) {
 }  // namespace
 
 void MovingClusters::addScan(const PointCloud& scan, const SE3& T_world_sensor, const std::vector<uint8_t>& ground) {
+  store(scan, T_world_sensor.rotation().cast<float>(), T_world_sensor.translation().cast<float>(),
+        Eigen::Vector3f::Zero(), ground);
+}
+
+void MovingClusters::addScanWorld(const PointCloud& scan, const Eigen::Vector3d& origin,
+                                  const std::vector<uint8_t>& ground) {
+  const Eigen::Vector3f o = origin.cast<float>();
+  store(scan, Eigen::Matrix3f::Identity(), o, o, ground);
+}
+
+void MovingClusters::store(const PointCloud& scan, const Eigen::Matrix3f& R, const Eigen::Vector3f& t,
+                           const Eigen::Vector3f& sensor_offset, const std::vector<uint8_t>& ground) {
   const float min_r2 = static_cast<float>(config_.min_range * config_.min_range);
   const float max_r2 = static_cast<float>((config_.max_range + 2.0) * (config_.max_range + 2.0));
-  const Eigen::Matrix3f R = T_world_sensor.rotation().cast<float>();
-  const Eigen::Vector3f t = T_world_sensor.translation().cast<float>();
   std::vector<Eigen::Vector3f> pts;
   pts.reserve(scan.size() / 2);
   for (size_t i = 0; i < scan.size(); ++i) {
-    const Eigen::Vector3f& p = scan.xyz[i];
-    if (!p.allFinite() || (!ground.empty() && ground[i])) continue;
+    if (i < ground.size() && ground[i]) continue;
+    const Eigen::Vector3f p = scan.xyz[i] - sensor_offset;  // sensor frame
+    if (!p.allFinite()) continue;
     const float r2 = p.squaredNorm();
     if (r2 < min_r2 || r2 > max_r2) continue;
     pts.push_back(R * p + t);
   }
   scans_.push_back(voxelCentroids(pts, static_cast<float>(1.0 / config_.voxel)));
   origins_.push_back(t);
-}
-
-void MovingClusters::addScanWorld(const PointCloud& scan, const Eigen::Vector3d& origin,
-                                  const std::vector<uint8_t>& ground) {
-  const float min_r2 = static_cast<float>(config_.min_range * config_.min_range);
-  const float max_r2 = static_cast<float>((config_.max_range + 2.0) * (config_.max_range + 2.0));
-  const Eigen::Vector3f o = origin.cast<float>();
-  std::vector<Eigen::Vector3f> pts;
-  for (size_t i = 0; i < scan.size(); ++i) {
-    const Eigen::Vector3f& p = scan.xyz[i];
-    if (!p.allFinite() || (!ground.empty() && i < ground.size() && ground[i])) continue;
-    const float r2 = (p - o).squaredNorm();
-    if (r2 < min_r2 || r2 > max_r2) continue;
-    pts.push_back(p);
-  }
-  scans_.push_back(voxelCentroids(pts, static_cast<float>(1.0 / config_.voxel)));
-  origins_.push_back(o);
 }
 
 std::vector<ClusterBox> MovingClusters::carClusters(size_t k, size_t* all_clusters) const {

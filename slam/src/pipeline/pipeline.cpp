@@ -366,7 +366,6 @@ struct Pipeline::Impl {
       keyframe_pose[f.index] = SE3();
       fr.keyframe = true;
       frames.push_back(fr);
-      first_scan = std::make_shared<PointCloud>(f.scan);
       insertKeyframe(f, T_velo_cam2);
       return;
     }
@@ -432,6 +431,7 @@ struct Pipeline::Impl {
     p.image = f.image;
     p.gt_mask = f.gt_moving_mask;
     p.scan = std::make_shared<PointCloud>(std::move(f.scan));
+    if (!tracker->hasKeyframe()) first_scan = p.scan;  // for bootstrapMotion, shared (not copied)
     if (!segmenter || !tracker->hasKeyframe()) {
       const visual::Keyframe& kf = tracker->setKeyframe(f.image, *p.scan, {}, T_world_cam);
       tracker_kf_frame[kf.id] = f.index;

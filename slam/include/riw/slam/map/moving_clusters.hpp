@@ -118,6 +118,11 @@ class MovingClusters {
   const MovingClusterConfig& config() const { return config_; }
 
  private:
+  /// Stores the non-ground points of a scan: p - sensor_offset is the sensor-frame point, R (.) + t
+  /// its world position.
+  void store(const PointCloud& scan, const Eigen::Matrix3f& R, const Eigen::Vector3f& t,
+             const Eigen::Vector3f& sensor_offset, const std::vector<uint8_t>& ground);
+
   enum class Departure { kLeft, kStillThere, kHidden };
   Departure departure(const ClusterBox& a, size_t kb, const VisibilityCheck& visibility) const;
 
