@@ -45,6 +45,11 @@ if(RIW_BUILD_BENCHMARKS)
     target_link_libraries(${bench} PRIVATE riw::core riw::datasets riw::segmentation riw::slam riw_test_support benchmark::benchmark)
     riw_target_warnings(${bench})
   endforeach()
+  if(RIW_HAVE_TORCH)
+    add_executable(bench_riwnet benchmarks/riwnet/bench_riwnet.cpp)
+    target_link_libraries(bench_riwnet PRIVATE riw::riwnet benchmark::benchmark)
+    riw_target_warnings(bench_riwnet)
+  endif()
 endif()
 
 # Install test: `cmake --install` this build into a fresh prefix, then configure, build and run a

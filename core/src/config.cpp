@@ -54,6 +54,15 @@ ConfigReader ConfigReader::section(const std::string& key) {
   return r;
 }
 
+ConfigReader& ConfigReader::getChoice(const std::string& key, std::string& value, const std::vector<std::string>& allowed) {
+  get(key, value);
+  for (const std::string& a : allowed)
+    if (a == value) return *this;
+  std::string known;
+  for (const std::string& a : allowed) known += (known.empty() ? "" : ", ") + a;
+  failKey(key, "'" + path(key) + "' = '" + value + "' is not one of: " + known);
+}
+
 void ConfigReader::markRead(const std::string& key) { read_->insert(path(key)); }
 
 void ConfigReader::fail(const YAML::Node& at, const std::string& msg) const { throwFileError(source_, lineOf(at), msg); }

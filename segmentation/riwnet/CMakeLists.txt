@@ -1,6 +1,7 @@
-# riw::riwnet: the LibTorch segmenters (TorchScript now, RiWNet later). Built only with LibTorch.
+# riw::riwnet: the RiWNet network (backbones, necks, attention, ConvLSTM, SOLOv2 head, losses,
+# post-processing, model files, TorchScript export) and the LibTorch segmenters. Built only
+# with LibTorch; its public headers include LibTorch's, so LibTorch is a public dependency.
 file(GLOB_RECURSE RIW_RIWNET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 riw_library(riwnet
   SOURCES ${RIW_RIWNET_SOURCES}
-  PUBLIC_DEPS riw::segmentation
-  PRIVATE_DEPS ${TORCH_LIBRARIES})
+  PUBLIC_DEPS riw::segmentation ${TORCH_LIBRARIES})

@@ -50,6 +50,10 @@ class ConfigReader {
     }
     return *this;
   }
+  /// Reads a string that must be one of `allowed`; another value fails naming file, line and the choices.
+  ConfigReader& getChoice(const std::string& key, std::string& value, const std::vector<std::string>& allowed);
+  /// Throws riw::Error "file:line: message" at `key` (the section's line when the key is absent).
+  [[noreturn]] void failKey(const std::string& key, const std::string& msg) const;
   /// Throws riw::Error "file:line: unknown key 'a.b'" for the first key never read, in this
   /// reader and all sections taken from it.
   void finish() const;
@@ -59,7 +63,6 @@ class ConfigReader {
   void markRead(const std::string& key);
   std::string path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
   [[noreturn]] void fail(const YAML::Node& at, const std::string& msg) const;
-  [[noreturn]] void failKey(const std::string& key, const std::string& msg) const;
   void checkUnknown(const YAML::Node& node, const std::string& prefix) const;
 
   YAML::Node node_;

@@ -1,0 +1,176 @@
+#include <riw/core/error.hpp>
+#include <riw/riwnet/riwnet.hpp>
+
+namespace riw::riwnet {
+
+namespace F = torch::nn::functional;
+
+namespace {
+std::string sizeText(const torch::Tensor& t) { return std::to_string(t.size(2)) + "x" + std::to_string(t.size(3)); }
+
+/// The config with its derived values filled in (head input channels, FcaNet grid = C2's size).
+RiWNetConfig resolved(RiWNetConfig c) {
+  c.validate();
+  c.head.in_channels = c.neck.channels;
+  if (c.neck.fca_height <= 0) c.neck.fca_height = c.input.paddedHeight() / 4;
+  if (c.neck.fca_width <= 0) c.neck.fca_width = c.input.paddedWidth() / 4;
+  return c;
+}
+}  // namespace
+
+RiWNetImpl::RiWNetImpl(const RiWNetConfig& config) : config_(resolved(config)) {
+  backbone = register_module("backbone", ResNet(config_.backbone));
+  neck = register_module("neck", makeNeck(config_.neck, backbone->outChannels()));
+  std::vector<std::pair<std::string, std::shared_ptr<torch::nn::Module>>> cells;
+  if (config_.temporal.enabled)
+    for (int level : config_.temporal.levels)
+      cells.emplace_back("p" + std::to_string(level),
+                         ConvLSTMCell(config_.neck.channels, config_.neck.channels, config_.temporal.kernel).ptr());
+  temporal = register_module("temporal", torch::nn::ModuleDict(cells));
+  bbox_head = register_module("bbox_head", SOLOv2Head(config_.head));
+  mask_feat_head = register_module("mask_feat_head", MaskFeatureHead(config_.head));
+  postprocessor_ = std::make_unique<SoloPostprocessor>(config_.head, config_.inference);
+}
+
+torch::Tensor RiWNetImpl::prepare(const torch::Tensor& rgb) const {
+  return prepare(rgb, config_.input.height, config_.input.width);
+}
+
+torch::Tensor RiWNetImpl::prepare(const torch::Tensor& rgb, int64_t height, int64_t width) const {
+  torch::Tensor x = rgb.to(torch::kFloat32);
+  if (x.size(2) != height || x.size(3) != width)
+    x = F::interpolate(x, F::InterpolateFuncOptions()
+                              .size(std::vector<int64_t>{height, width})
+                              .mode(torch::kBilinear)
+                              .align_corners(false));
+  const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
+  const torch::Tensor mean = torch::tensor({kImageNetMean[0], kImageNetMean[1], kImageNetMean[2]}, opts).view({1, 3, 1, 1});
+  const torch::Tensor std = torch::tensor({kImageNetStd[0], kImageNetStd[1], kImageNetStd[2]}, opts).view({1, 3, 1, 1});
+  x = (x - mean) / std;
+  const int64_t m = config_.input.pad_multiple;
+  const int64_t pad_h = (height + m - 1) / m * m - height, pad_w = (width + m - 1) / m * m - width;
+  if (pad_h == 0 && pad_w == 0) return x;
+  return F::pad(x, F::PadFuncOptions({0, pad_w, 0, pad_h}));
+}
+
+FrameFeatures RiWNetImpl::features(const torch::Tensor& prepared) { return neck->forward(backbone->forward(prepared)); }
+
+FrameFeatures RiWNetImpl::fuseTemporal(const FrameFeatures& t, const FrameFeatures& t1) {
+  FrameFeatures fused = t;
+  for (int level : config_.temporal.levels) {
+    const auto index = static_cast<size_t>(level - 2);
+    auto* cell = temporal["p" + std::to_string(level)]->as<ConvLSTMCell>();
+    const auto state = cell->forward(t1[index], {});
+    fused[index] = cell->forward(t[index], state).first;
+  }
+  return fused;
+}
+
+HeadOutput RiWNetImpl::head(const FrameFeatures& p) {
+  HeadOutput out;
+  std::tie(out.category, out.kernels) = bbox_head->forward(p);
+  out.mask_features = mask_feat_head->forward(p);
+  return out;
+}
+
+RiWNetOutput RiWNetImpl::forward(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
+                                 const FrameFeatures& features_t) {
+  RiWNetOutput out;
+  if (!config_.temporal.enabled) {
+    out.head = head(features_t.empty() ? features(prepared_t) : features_t);
+    return out;
+  }
+  FrameFeatures ft = features_t;
+  if (ft.empty()) {
+    // Both frames in one batch: one pass through backbone and neck.
+    const int64_t b = prepared_t.size(0);
+    const FrameFeatures both = features(torch::cat({prepared_t, prepared_t1}, 0));
+    for (const torch::Tensor& level : both) {
+      ft.push_back(level.narrow(0, 0, b));
+      out.features_t1.push_back(level.narrow(0, b, b));
+    }
+  } else {
+    out.features_t1 = features(prepared_t1);
+  }
+  out.head = head(fuseTemporal(ft, out.features_t1));
+  return out;
+}
+
+LossTerms RiWNetImpl::loss(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
+                           const std::vector<GroundTruth>& gt) {
+  if (static_cast<int64_t>(gt.size()) != prepared_t.size(0)) throw Error("RiWNet loss: one ground truth per image is needed");
+  const RiWNetOutput out = forward(prepared_t, prepared_t1);
+  const int64_t fh = out.head.mask_features.size(2), fw = out.head.mask_features.size(3);
+  std::vector<std::vector<LevelTargets>> targets;
+  for (const GroundTruth& g : gt) targets.push_back(assignTargets(g, config_.head, fh, fw));
+  return soloLoss(out.head, targets, config_.head, config_.loss.dice_weight);
+}
+
+void RiWNetImpl::checkImages(const torch::Tensor& rgb_t, const torch::Tensor& rgb_t1) const {
+  auto check = [](const torch::Tensor& t, const char* which) {
+    if (!t.defined() || t.numel() == 0) throw Error(std::string("RiWNet: image ") + which + " is empty");
+    if (t.dim() != 4 || t.size(0) != 1)
+      throw Error(std::string("RiWNet: image ") + which + " must be [1, 3, H, W], got " + std::to_string(t.dim()) + " dimensions");
+    if (t.size(1) != 3)
+      throw Error(std::string("RiWNet: image ") + which + " has " + std::to_string(t.size(1)) + " channels, expected 3 (RGB)");
+  };
+  check(rgb_t, "t");
+  if (!config_.temporal.enabled) return;
+  check(rgb_t1, "t+1");
+  if (rgb_t.size(2) != rgb_t1.size(2) || rgb_t.size(3) != rgb_t1.size(3))
+    throw Error("RiWNet: images t and t+1 differ in size (" + sizeText(rgb_t) + " vs " + sizeText(rgb_t1) + ")");
+}
+
+Prediction RiWNetImpl::predict(const torch::Tensor& rgb_t, const torch::Tensor& rgb_t1, FrameFeatures* reuse) {
+  checkImages(rgb_t, rgb_t1);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor pt = prepare(rgb_t);
+  const torch::Tensor pt1 = config_.temporal.enabled ? prepare(rgb_t1) : torch::Tensor();
+  RiWNetOutput out = forward(pt, pt1, reuse ? *reuse : FrameFeatures{});
+  if (reuse) *reuse = std::move(out.features_t1);
+  return finish(postprocessor_->run(out.head, 0), rgb_t.size(2), rgb_t.size(3));
+}
+
+Prediction RiWNetImpl::finish(const Instances& instances, int64_t height, int64_t width) const {
+  Prediction p;
+  p.scores = instances.scores;
+  p.labels = instances.labels;
+  const int64_t n = instances.scores.size(0);
+  if (n == 0) {
+    p.masks = torch::zeros({0, height, width}, torch::kBool);
+    return p;
+  }
+  // Padding off, then bilinear to the original size; only the kept masks are thresholded.
+  const torch::Tensor cropped = instances.masks.narrow(1, 0, config_.input.height).narrow(2, 0, config_.input.width);
+  const torch::Tensor full = F::interpolate(cropped.unsqueeze(0), F::InterpolateFuncOptions()
+                                                                       .size(std::vector<int64_t>{height, width})
+                                                                       .mode(torch::kBilinear)
+                                                                       .align_corners(false))
+                                 .squeeze(0);
+  p.masks = full > config_.inference.mask_threshold;
+  return p;
+}
+
+InstanceMasks toInstanceMasks(const Prediction& prediction, double score_threshold) {
+  InstanceMasks out;
+  const int64_t h = prediction.masks.size(1), w = prediction.masks.size(2);
+  out.ids = cv::Mat::zeros(static_cast<int>(h), static_cast<int>(w), CV_16UC1);
+  const torch::Tensor scores = prediction.scores.to(torch::kFloat32).contiguous();
+  const torch::Tensor order = std::get<1>(scores.sort(0, /*descending=*/true));
+  std::vector<std::pair<int64_t, uint16_t>> kept;  // (instance, id)
+  for (int64_t k = 0; k < order.size(0) && kept.size() < 65535; ++k) {
+    const int64_t i = order[k].item<int64_t>();
+    if (scores[i].item<float>() >= score_threshold) kept.emplace_back(i, static_cast<uint16_t>(kept.size() + 1));
+  }
+  // Lowest score first, so the higher-scoring instance paints last and wins.
+  for (auto it = kept.rbegin(); it != kept.rend(); ++it) {
+    const torch::Tensor mask = prediction.masks[it->first].to(torch::kUInt8).contiguous();
+    const cv::Mat m(static_cast<int>(h), static_cast<int>(w), CV_8UC1, mask.data_ptr<uint8_t>());
+    if (cv::countNonZero(m) == 0) continue;
+    out.ids.setTo(it->second, m);
+    out.scores[it->second] = scores[it->first].item<float>();
+  }
+  return out;
+}
+
+}  // namespace riw::riwnet
