@@ -2,7 +2,7 @@
 
 #include <riw/core/error.hpp>
 #ifdef RIW_HAVE_RIWNET
-#include <riw/riwnet/torchscript_segmenter.hpp>
+#include <riw/riwnet/torchscript_segmenter.hpp>  // registerSegmenters
 #endif
 
 namespace riw::app {

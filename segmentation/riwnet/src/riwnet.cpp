@@ -32,6 +32,11 @@ RiWNetImpl::RiWNetImpl(const RiWNetConfig& config) : config_(resolved(config)) {
   postprocessor_ = std::make_unique<SoloPostprocessor>(config_.head, config_.inference);
 }
 
+void RiWNetImpl::setInference(const InferenceConfig& inference) {
+  config_.inference = inference;
+  postprocessor_ = std::make_unique<SoloPostprocessor>(config_.head, config_.inference);
+}
+
 torch::Tensor RiWNetImpl::prepare(const torch::Tensor& rgb) const {
   return prepare(rgb, config_.input.height, config_.input.width);
 }
@@ -151,26 +156,32 @@ Prediction RiWNetImpl::finish(const Instances& instances, int64_t height, int64_
   return p;
 }
 
-InstanceMasks toInstanceMasks(const Prediction& prediction, double score_threshold) {
+InstanceMasks paintInstances(const torch::Tensor& masks, const torch::Tensor& scores, double score_threshold) {
   InstanceMasks out;
-  const int64_t h = prediction.masks.size(1), w = prediction.masks.size(2);
+  const int64_t h = masks.size(1), w = masks.size(2);
   out.ids = cv::Mat::zeros(static_cast<int>(h), static_cast<int>(w), CV_16UC1);
-  const torch::Tensor scores = prediction.scores.to(torch::kFloat32).contiguous();
-  const torch::Tensor order = std::get<1>(scores.sort(0, /*descending=*/true));
-  std::vector<std::pair<int64_t, uint16_t>> kept;  // (instance, id)
-  for (int64_t k = 0; k < order.size(0) && kept.size() < 65535; ++k) {
-    const int64_t i = order[k].item<int64_t>();
-    if (scores[i].item<float>() >= score_threshold) kept.emplace_back(i, static_cast<uint16_t>(kept.size() + 1));
-  }
-  // Lowest score first, so the higher-scoring instance paints last and wins.
-  for (auto it = kept.rbegin(); it != kept.rend(); ++it) {
-    const torch::Tensor mask = prediction.masks[it->first].to(torch::kUInt8).contiguous();
-    const cv::Mat m(static_cast<int>(h), static_cast<int>(w), CV_8UC1, mask.data_ptr<uint8_t>());
-    if (cv::countNonZero(m) == 0) continue;
-    out.ids.setTo(it->second, m);
-    out.scores[it->second] = scores[it->first].item<float>();
+  const torch::Tensor s = scores.to(torch::kFloat32).contiguous();
+  const torch::Tensor order = std::get<1>(s.sort(/*stable=*/true, 0, /*descending=*/true)).contiguous();
+  const float* score = s.data_ptr<float>();
+  const int64_t* index = order.data_ptr<int64_t>();
+  uint16_t next_id = 1;
+  // Highest score first: each instance takes the pixels no better instance took; one that
+  // is left with none gets no id.
+  for (int64_t k = 0; k < order.size(0) && next_id < 65535; ++k) {
+    const int64_t i = index[k];
+    if (score[i] < score_threshold) break;
+    const torch::Tensor mask = masks[i].to(torch::kUInt8).contiguous();
+    const cv::Mat m(static_cast<int>(h), static_cast<int>(w), CV_8UC1, const_cast<uint8_t*>(mask.data_ptr<uint8_t>()));
+    const cv::Mat free = m & (out.ids == 0);
+    if (cv::countNonZero(free) == 0) continue;
+    out.ids.setTo(next_id, free);
+    out.scores[next_id++] = score[i];
   }
   return out;
+}
+
+InstanceMasks toInstanceMasks(const Prediction& prediction, double score_threshold) {
+  return paintInstances(prediction.masks, prediction.scores, score_threshold);
 }
 
 }  // namespace riw::riwnet

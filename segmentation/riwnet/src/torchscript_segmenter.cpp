@@ -1,5 +1,8 @@
 #include <riw/core/error.hpp>
+#include <riw/riwnet/riwnet.hpp>
 #include <riw/riwnet/torchscript_segmenter.hpp>
+
+#include "image_tensor.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <ATen/Parallel.h>
@@ -22,17 +25,6 @@ float parseFloat(const SegmenterOptions& o, const std::string& key, float fallba
   }
 }
 
-/// BGR uint8 image -> [1, 3, H, W] float RGB in [0, 1].
-torch::Tensor toTensor(const cv::Mat& bgr, int width, int height) {
-  cv::Mat rgb;
-  cv::Mat src = bgr;
-  if (src.channels() == 1) cv::cvtColor(src, src, cv::COLOR_GRAY2BGR);
-  if (width > 0 && height > 0 && (src.cols != width || src.rows != height)) cv::resize(src, src, {width, height});
-  cv::cvtColor(src, rgb, cv::COLOR_BGR2RGB);
-  rgb.convertTo(rgb, CV_32FC3, 1.0 / 255.0);
-  const torch::Tensor t = torch::from_blob(rgb.data, {1, rgb.rows, rgb.cols, 3}, torch::kFloat32);
-  return t.permute({0, 3, 1, 2}).contiguous().clone();
-}
 }  // namespace
 
 TorchScriptSegmenterConfig torchScriptConfigFromOptions(const SegmenterOptions& o) {
@@ -71,8 +63,8 @@ InstanceMasks TorchScriptSegmenter::segment(const cv::Mat& image_t, const cv::Ma
   InstanceMasks result;
   result.ids = cv::Mat::zeros(H, W, CV_16UC1);
   torch::NoGradGuard no_grad;
-  const torch::Tensor a = toTensor(image_t, config_.input_width, config_.input_height);
-  const torch::Tensor b = toTensor(image_t1.empty() ? image_t : image_t1, config_.input_width, config_.input_height);
+  const torch::Tensor a = detail::rgbTensor(image_t, config_.input_width, config_.input_height);
+  const torch::Tensor b = detail::rgbTensor(image_t1.empty() ? image_t : image_t1, config_.input_width, config_.input_height);
   torch::jit::IValue out;
   try {
     out = impl_->module.forward({a, b});
@@ -92,36 +84,7 @@ InstanceMasks TorchScriptSegmenter::segment(const cv::Mat& image_t, const cv::Ma
   if (n == 0) return result;
   if (masks.size(1) != H || masks.size(2) != W)
     masks = at::upsample_bilinear2d(masks.unsqueeze(0), {H, W}, /*align_corners=*/false).squeeze(0);
-  masks = masks.contiguous();
-  std::vector<int64_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  const float* s = scores.data_ptr<float>();
-  std::stable_sort(order.begin(), order.end(), [&](int64_t i, int64_t j) { return s[i] > s[j]; });
-  uint16_t next_id = 1;
-  // Paint lowest score first so the highest-scoring instance wins overlapping pixels.
-  std::vector<std::pair<int64_t, uint16_t>> kept;
-  for (int64_t k : order)
-    if (s[k] >= config_.score_threshold) kept.emplace_back(k, next_id++);
-  for (auto it = kept.rbegin(); it != kept.rend(); ++it) {
-    const float* m = masks[it->first].data_ptr<float>();
-    bool any = false;
-    for (int y = 0; y < H; ++y) {
-      uint16_t* row = result.ids.ptr<uint16_t>(y);
-      for (int x = 0; x < W; ++x)
-        if (m[static_cast<size_t>(y) * W + x] >= config_.mask_threshold) {
-          row[x] = it->second;
-          any = true;
-        }
-    }
-    if (any) result.scores[it->second] = s[it->first];
-  }
-  return result;
-}
-
-void registerSegmenters(SegmenterRegistry& registry) {
-  registry.add("torchscript", [](const SegmenterOptions& o) {
-    return std::make_unique<TorchScriptSegmenter>(torchScriptConfigFromOptions(o));
-  });
+  return paintInstances(masks >= config_.mask_threshold, scores, config_.score_threshold);
 }
 
 }  // namespace riw::riwnet

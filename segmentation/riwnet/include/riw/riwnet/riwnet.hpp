@@ -39,6 +39,8 @@ class RiWNetImpl : public torch::nn::Module {
  public:
   explicit RiWNetImpl(const RiWNetConfig& config);
   const RiWNetConfig& config() const { return config_; }
+  /// Replaces the inference thresholds (the architecture stays).
+  void setInference(const InferenceConfig& inference);
 
   /// RGB [B,3,H,W] in [0,1] of any size -> resized to (height, width) (the configured input size
   /// by default), ImageNet-normalised, zero-padded to a multiple of input.pad_multiple.
@@ -82,8 +84,11 @@ class RiWNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(RiWNet);
 
-/// Instances scoring >= score_threshold as an id image (ids 1..N by descending score; the
-/// higher-scoring instance owns overlapping pixels), the segmenter interface's format.
+/// Instances scoring >= score_threshold as an id image, the segmenter interface's format: ids
+/// 1..N by descending score, the higher-scoring instance owns overlapping pixels, and an
+/// instance left without pixels gets no id. masks [N, H, W] (nonzero = inside), scores [N].
+InstanceMasks paintInstances(const torch::Tensor& masks, const torch::Tensor& scores, double score_threshold);
+/// paintInstances of a prediction.
 InstanceMasks toInstanceMasks(const Prediction& prediction, double score_threshold);
 
 /// ImageNet mean and std (RGB), applied inside the model.

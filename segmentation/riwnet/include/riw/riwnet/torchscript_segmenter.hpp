@@ -41,7 +41,7 @@ class TorchScriptSegmenter final : public MotionSegmenter {
   TorchScriptSegmenterConfig config_;
 };
 
-/// Adds the LibTorch segmenters ("torchscript") to a registry.
+/// Adds the LibTorch segmenters ("torchscript", "riwnet") to a registry.
 void registerSegmenters(SegmenterRegistry& registry);
 
 }  // namespace riw::riwnet

@@ -1,0 +1,65 @@
+#include <riw/core/error.hpp>
+#include <riw/riwnet/model_io.hpp>
+#include <riw/riwnet/riwnet_segmenter.hpp>
+#include <riw/riwnet/runtime.hpp>
+
+#include <cstring>
+#include <filesystem>
+
+#include "image_tensor.hpp"
+#include "segmenter_options.hpp"
+
+namespace riw::riwnet {
+
+namespace {
+bool sameImage(const cv::Mat& a, const cv::Mat& b) {
+  if (a.empty() || b.empty() || a.size() != b.size() || a.type() != b.type()) return false;
+  for (int y = 0; y < a.rows; ++y)
+    if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
+  return true;
+}
+}  // namespace
+
+std::string defaultModelPath() { return RIW_RIWNET_DEFAULT_MODEL; }
+
+RiWNetSegmenterConfig riwnetConfigFromOptions(const SegmenterOptions& o) {
+  detail::rejectUnknownOptions(o, {"model", "score_threshold", "mask_threshold", "threads"}, "riwnet");
+  RiWNetSegmenterConfig c;
+  if (o.count("model")) c.model = o.at("model");
+  c.score_threshold = detail::optionNumber(o, "score_threshold", c.score_threshold);
+  c.mask_threshold = detail::optionNumber(o, "mask_threshold", c.mask_threshold);
+  c.threads = static_cast<int>(detail::optionNumber(o, "threads", c.threads));
+  if (!(c.score_threshold >= 0 && c.score_threshold <= 1)) throw Error("riwnet segmenter: score_threshold must be in [0, 1]");
+  if (!(c.mask_threshold > 0 && c.mask_threshold < 1)) throw Error("riwnet segmenter: mask_threshold must be in (0, 1)");
+  if (c.threads < 0) throw Error("riwnet segmenter: threads must be >= 0");
+  return c;
+}
+
+RiWNetSegmenter::RiWNetSegmenter(const RiWNetSegmenterConfig& config) : config_(config) {
+  const std::string path = config.model == "default" ? defaultModelPath() : config.model;
+  if (config.model == "default" && !std::filesystem::exists(path))
+    throwFileError(path, 0, "the shipped RiWNet model is missing (train one with `riwslam train`, or pass model=FILE)");
+  model_ = loadModel(path);
+  InferenceConfig inference = model_->config().inference;
+  inference.mask_threshold = config.mask_threshold;
+  model_->setInference(inference);
+  model_->eval();
+  configureRuntime(config.threads);
+}
+
+InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext&) {
+  if (image_t.empty()) throw Error("riwnet segmenter: empty image");
+  const cv::Mat& next = image_t1.empty() ? image_t : image_t1;
+  if (next.size() != image_t.size()) throw Error("riwnet segmenter: images t and t+1 differ in size");
+  // Frame t's features come from the last call when its frame t+1 is this frame t.
+  if (!sameImage(image_t, previous_t1_)) {
+    cached_.clear();
+  } else {
+    ++reused_;
+  }
+  const Prediction p = model_->predict(detail::rgbTensor(image_t), detail::rgbTensor(next), &cached_);
+  previous_t1_ = next.clone();
+  return toInstanceMasks(p, config_.score_threshold);
+}
+
+}  // namespace riw::riwnet

@@ -1,0 +1,95 @@
+// The `riwnet` segmenter: registry, options, masks at image resolution, feature reuse, bad input.
+#include <riw/riwnet/model_io.hpp>
+#include <riw/riwnet/riwnet_segmenter.hpp>
+#include <riw/riwnet/torchscript_segmenter.hpp>
+
+#include <gtest/gtest.h>
+
+#include "riwnet_test_models.hpp"
+#include "test_support.hpp"
+
+namespace riw::riwnet {
+namespace {
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+/// A tiny model whose random weights still produce instances (thresholds lowered).
+std::string savedModel(const ::riw::test::TempDir& dir) {
+  RiWNetConfig c = test::tinyConfig();
+  c.inference.score_threshold = 0.0;
+  c.inference.update_threshold = 0.0;
+  torch::manual_seed(21);
+  RiWNet net(c);
+  saveModel(*net, dir.file("tiny.pt"));
+  return dir.file("tiny.pt");
+}
+
+cv::Mat image(uint64_t seed) {
+  cv::Mat m(70, 100, CV_8UC3);
+  cv::theRNG().state = seed;
+  cv::randu(m, 0, 255);
+  return m;
+}
+
+TEST(RiWNetSegmenter, RegisteredWithOptionsAndMasksAtImageSize) {
+  ::riw::test::TempDir dir;
+  SegmenterRegistry registry = SegmenterRegistry::withBuiltins();
+  registerSegmenters(registry);
+  ASSERT_TRUE(registry.has("riwnet"));
+  auto seg = registry.create("riwnet", {{"model", savedModel(dir)}, {"score_threshold", "0"}, {"threads", "1"}});
+  EXPECT_EQ(seg->name(), "riwnet");
+  const InstanceMasks m = seg->segment(image(1), image(2), {});
+  ASSERT_EQ(m.ids.type(), CV_16UC1);
+  EXPECT_EQ(m.ids.size(), cv::Size(100, 70));
+  EXPECT_FALSE(m.scores.empty());
+  for (const auto& [id, score] : m.scores) EXPECT_GT(cv::countNonZero(m.ids == id), 0) << id;
+}
+
+TEST(RiWNetSegmenter, ReusesFrameTPlusOneWhenTheNextKeyframeIsThatFrame) {
+  ::riw::test::TempDir dir;
+  RiWNetSegmenterConfig c;
+  c.model = savedModel(dir);
+  c.score_threshold = 0.0;
+  c.threads = 1;
+  RiWNetSegmenter chained(c), fresh(c);
+  chained.segment(image(1), image(2), {});
+  const InstanceMasks reused = chained.segment(image(2), image(3), {});
+  EXPECT_EQ(chained.reusedFeatureCalls(), 1u);
+  const InstanceMasks recomputed = fresh.segment(image(2), image(3), {});
+  EXPECT_EQ(fresh.reusedFeatureCalls(), 0u);
+  ASSERT_EQ(reused.scores.size(), recomputed.scores.size());
+  for (const auto& [id, score] : recomputed.scores) EXPECT_NEAR(reused.scores.at(id), score, 1e-4);
+  EXPECT_LE(cv::countNonZero(reused.ids != recomputed.ids), 10);
+  chained.segment(image(7), image(8), {});  // not adjacent: no reuse
+  EXPECT_EQ(chained.reusedFeatureCalls(), 1u);
+}
+
+TEST(RiWNetSegmenter, BadOptionsAndModelsGiveClearErrors) {
+  ::riw::test::TempDir dir;
+  EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"modle", "x.pt"}}); }),
+            "riwnet segmenter: unknown option 'modle' (known: mask_threshold, model, score_threshold, threads)");
+  EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"score_threshold", "high"}}); }),
+            "segmenter option 'score_threshold': not a number: 'high'");
+  EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"mask_threshold", "1.5"}}); }), "riwnet segmenter: mask_threshold must be in (0, 1)");
+  RiWNetSegmenterConfig c;
+  c.model = dir.file("absent.pt");
+  EXPECT_EQ(errorOf([&] { RiWNetSegmenter s(c); }), dir.file("absent.pt") + ": cannot open model file");
+  RiWNetSegmenter ok([&] {
+    RiWNetSegmenterConfig good;
+    good.model = savedModel(dir);
+    return good;
+  }());
+  EXPECT_EQ(errorOf([&] { ok.segment(cv::Mat(), cv::Mat(), {}); }), "riwnet segmenter: empty image");
+  EXPECT_EQ(errorOf([&] { ok.segment(image(1), cv::Mat::zeros(10, 10, CV_8UC3), {}); }),
+            "riwnet segmenter: images t and t+1 differ in size");
+}
+
+}  // namespace
+}  // namespace riw::riwnet
