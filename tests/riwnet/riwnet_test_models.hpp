@@ -4,6 +4,9 @@
 
 #include <torch/torch.h>
 
+#include <functional>
+#include <string>
+
 namespace riw::riwnet::test {
 
 /// Quarter-width ResNet-18, 32-channel RiWFPN, a 64-channel one-conv head, 64x96 input.
@@ -21,6 +24,16 @@ inline RiWNetConfig tinyConfig() {
 inline torch::Tensor randomImage(int64_t h, int64_t w, uint64_t seed) {
   torch::manual_seed(seed);
   return torch::rand({1, 3, h, w});
+}
+
+/// The message of the exception f throws ("" when none).
+inline std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace riw::riwnet::test

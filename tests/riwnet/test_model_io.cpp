@@ -19,14 +19,7 @@ namespace {
 using test::randomImage;
 using test::tinyConfig;
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::errorOf;
 
 RiWNet trainedLookingModel(RiWNetConfig c) {
   // Random weights score nothing above 0.1: keep every candidate so outputs are not empty.

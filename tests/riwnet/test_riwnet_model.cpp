@@ -204,3 +204,47 @@ TEST(RiWNet, TinyModelOverfitsFourFramesToFMeasureAbove90) {
 
 }  // namespace
 }  // namespace riw::riwnet
+
+namespace riw::riwnet {
+namespace {
+
+/// The inference head skips the kernel branch where no cell is a candidate; on every cell it
+/// kept, it must give solo_kernel's exact output, and post-processing must not change.
+TEST(RiWNet, CandidateHeadGivesThePostProcessingOfTheFullHead) {
+  torch::NoGradGuard no_grad;
+  for (double threshold : {0.0, 0.0102, 0.5}) {
+    RiWNetConfig c = tinyConfig();
+    c.inference.score_threshold = threshold;
+    c.inference.update_threshold = 0.0;
+    torch::manual_seed(9);
+    RiWNet net(c);
+    net->eval();
+    const auto [ft, ft1] = std::pair{net->features(net->prepare(randomImage(64, 96, 1))), net->features(net->prepare(randomImage(64, 96, 2)))};
+    const FrameFeatures fused = net->fuseTemporal(ft, ft1);
+    const HeadOutput full = net->head(fused), sparse = net->candidateHead(fused);
+    size_t candidates = 0;
+    for (size_t l = 0; l < 5; ++l) {
+      EXPECT_TRUE(torch::equal(full.category[l], sparse.category[l]));
+      const torch::Tensor cells = (full.category[l][0].sigmoid() >= threshold).any(0).flatten().nonzero().flatten();
+      candidates += static_cast<size_t>(cells.numel());
+      const torch::Tensor a = full.kernels[l][0].flatten(1).index_select(1, cells), b = sparse.kernels[l][0].flatten(1).index_select(1, cells);
+      EXPECT_TRUE(torch::allclose(a, b, 1e-4, 1e-5)) << "level " << l;
+    }
+    const SoloPostprocessor post(c.head, c.inference);
+    const Instances x = post.run(full), y = post.run(sparse);
+    ASSERT_EQ(x.scores.sizes(), y.scores.sizes()) << "threshold " << threshold;
+    EXPECT_TRUE(torch::allclose(x.scores, y.scores, 1e-4, 1e-6));
+    const size_t all_cells = 12 * 12 + 10 * 10 + 8 * 8 + 6 * 6 + 4 * 4;
+    if (threshold == 0.0) {
+      EXPECT_EQ(candidates, all_cells);
+    } else if (threshold == 0.5) {
+      EXPECT_EQ(candidates, 0u);  // random weights score ~0.01 (the focal prior): nothing
+    } else {
+      EXPECT_GT(candidates, 0u);  // some cells, not all
+      EXPECT_LT(candidates, all_cells);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace riw::riwnet

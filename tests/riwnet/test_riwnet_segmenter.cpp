@@ -11,14 +11,7 @@
 namespace riw::riwnet {
 namespace {
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::errorOf;
 
 /// A tiny model whose random weights still produce instances (thresholds lowered).
 std::string savedModel(const ::riw::test::TempDir& dir) {

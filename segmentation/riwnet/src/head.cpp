@@ -84,21 +84,40 @@ std::pair<std::vector<torch::Tensor>, std::vector<torch::Tensor>> SOLOv2HeadImpl
   if (feats.size() != levels) throw Error("SOLOv2 head: expects exactly " + std::to_string(levels) + " feature levels (P2..P6)");
   std::vector<torch::Tensor> category, kernels;
   for (size_t l = 0; l < levels; ++l) {
-    // Reference split_feats: P2 at half size, the last level at the previous level's size.
-    torch::Tensor x = feats[l];
-    if (l == 0)
-      x = F::interpolate(x, F::InterpolateFuncOptions().scale_factor(std::vector<double>{0.5, 0.5}).mode(torch::kBilinear).align_corners(false).recompute_scale_factor(false));
-    else if (l + 1 == levels)
-      x = bilinear(x, {feats[l - 1].size(2), feats[l - 1].size(3)});
-    const int64_t grid = config_.grids[l];
-    torch::Tensor kernel_feat = bilinear(torch::cat({x, coordinateChannels(x)}, 1), {grid, grid});
-    torch::Tensor cate_feat = kernel_feat.slice(1, 0, config_.in_channels).contiguous();
-    for (const auto& layer : *kernel_convs) kernel_feat = layer->as<ConvNormRelu>()->forward(kernel_feat);
-    for (const auto& layer : *cate_convs) cate_feat = layer->as<ConvNormRelu>()->forward(cate_feat);
-    kernels.push_back(solo_kernel(kernel_feat));
-    category.push_back(solo_cate(cate_feat));
+    const torch::Tensor input = levelInput(feats, l);
+    category.push_back(categoryLogits(input));
+    kernels.push_back(solo_kernel(kernelFeatures(input)));
   }
   return {category, kernels};
+}
+
+torch::Tensor SOLOv2HeadImpl::levelInput(const std::vector<torch::Tensor>& feats, size_t l) const {
+  torch::Tensor x = feats[l];
+  if (l == 0)
+    x = F::interpolate(x, F::InterpolateFuncOptions().scale_factor(std::vector<double>{0.5, 0.5}).mode(torch::kBilinear).align_corners(false).recompute_scale_factor(false));
+  else if (l + 1 == config_.grids.size())
+    x = bilinear(x, {feats[l - 1].size(2), feats[l - 1].size(3)});
+  const int64_t grid = config_.grids[l];
+  return bilinear(torch::cat({x, coordinateChannels(x)}, 1), {grid, grid});
+}
+
+torch::Tensor SOLOv2HeadImpl::categoryLogits(const torch::Tensor& level_input) {
+  torch::Tensor cate_feat = level_input.slice(1, 0, config_.in_channels).contiguous();
+  for (const auto& layer : *cate_convs) cate_feat = layer->as<ConvNormRelu>()->forward(cate_feat);
+  return solo_cate(cate_feat);
+}
+
+torch::Tensor SOLOv2HeadImpl::kernelFeatures(const torch::Tensor& level_input) {
+  torch::Tensor kernel_feat = level_input;
+  for (const auto& layer : *kernel_convs) kernel_feat = layer->as<ConvNormRelu>()->forward(kernel_feat);
+  return kernel_feat;
+}
+
+torch::Tensor SOLOv2HeadImpl::kernelsAt(const torch::Tensor& kernel_features, const torch::Tensor& cells) {
+  // The 3x3 neighbourhoods of the cells ([channels*9, K]) times the conv's weights: exactly
+  // solo_kernel's output at those cells.
+  const torch::Tensor patches = F::unfold(kernel_features.narrow(0, 0, 1), F::UnfoldFuncOptions(3).padding(1))[0].index_select(1, cells);
+  return torch::addmm(solo_kernel->bias.unsqueeze(1), solo_kernel->weight.reshape({solo_kernel->weight.size(0), -1}), patches);
 }
 
 MaskFeatureHeadImpl::MaskFeatureHeadImpl(const HeadConfig& config) : in_channels_(config.in_channels) {

@@ -78,26 +78,51 @@ HeadOutput RiWNetImpl::head(const FrameFeatures& p) {
   return out;
 }
 
+HeadOutput RiWNetImpl::candidateHead(const FrameFeatures& p) {
+  HeadOutput out;
+  const int64_t e = config_.head.kernel_channels;
+  bool any = false;
+  for (size_t level = 0; level < config_.head.grids.size(); ++level) {
+    const torch::Tensor input = bbox_head->levelInput(p, level);
+    const torch::Tensor category = bbox_head->categoryLogits(input);
+    out.category.push_back(category);
+    const int64_t s = config_.head.grids[level];
+    // Post-processing only looks at cells scoring above the threshold (after a peak keep that
+    // can only lower scores), so those are the only cells that need a kernel.
+    const torch::Tensor cells =
+        (category[0].sigmoid() >= config_.inference.score_threshold).any(0).flatten().nonzero().flatten();
+    torch::Tensor kernels = torch::zeros({1, e, s, s}, category.options());
+    if (cells.numel() > 0) {
+      any = true;
+      kernels.view({e, s * s}).index_copy_(1, cells, bbox_head->kernelsAt(bbox_head->kernelFeatures(input), cells));
+    }
+    out.kernels.push_back(kernels);
+  }
+  out.mask_features = any ? mask_feat_head->forward(p)
+                          : torch::zeros({1, e, p[0].size(2), p[0].size(3)}, p[0].options());
+  return out;
+}
+
+std::pair<FrameFeatures, FrameFeatures> RiWNetImpl::pairFeatures(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
+                                                                const FrameFeatures& features_t) {
+  if (!config_.temporal.enabled) return {features_t.empty() ? features(prepared_t) : features_t, {}};
+  if (!features_t.empty()) return {features_t, features(prepared_t1)};
+  // Both frames in one batch: one pass through backbone and neck.
+  const int64_t b = prepared_t.size(0);
+  FrameFeatures ft, ft1;
+  for (const torch::Tensor& level : features(torch::cat({prepared_t, prepared_t1}, 0))) {
+    ft.push_back(level.narrow(0, 0, b));
+    ft1.push_back(level.narrow(0, b, b));
+  }
+  return {ft, ft1};
+}
+
 RiWNetOutput RiWNetImpl::forward(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
                                  const FrameFeatures& features_t) {
   RiWNetOutput out;
-  if (!config_.temporal.enabled) {
-    out.head = head(features_t.empty() ? features(prepared_t) : features_t);
-    return out;
-  }
-  FrameFeatures ft = features_t;
-  if (ft.empty()) {
-    // Both frames in one batch: one pass through backbone and neck.
-    const int64_t b = prepared_t.size(0);
-    const FrameFeatures both = features(torch::cat({prepared_t, prepared_t1}, 0));
-    for (const torch::Tensor& level : both) {
-      ft.push_back(level.narrow(0, 0, b));
-      out.features_t1.push_back(level.narrow(0, b, b));
-    }
-  } else {
-    out.features_t1 = features(prepared_t1);
-  }
-  out.head = head(fuseTemporal(ft, out.features_t1));
+  FrameFeatures ft;
+  std::tie(ft, out.features_t1) = pairFeatures(prepared_t, prepared_t1, features_t);
+  out.head = head(config_.temporal.enabled ? fuseTemporal(ft, out.features_t1) : ft);
   return out;
 }
 
@@ -131,9 +156,10 @@ Prediction RiWNetImpl::predict(const torch::Tensor& rgb_t, const torch::Tensor& 
   torch::NoGradGuard no_grad;
   const torch::Tensor pt = prepare(rgb_t);
   const torch::Tensor pt1 = config_.temporal.enabled ? prepare(rgb_t1) : torch::Tensor();
-  RiWNetOutput out = forward(pt, pt1, reuse ? *reuse : FrameFeatures{});
-  if (reuse) *reuse = std::move(out.features_t1);
-  return finish(postprocessor_->run(out.head, 0), rgb_t.size(2), rgb_t.size(3));
+  auto [ft, ft1] = pairFeatures(pt, pt1, reuse ? *reuse : FrameFeatures{});
+  const HeadOutput head_out = candidateHead(config_.temporal.enabled ? fuseTemporal(ft, ft1) : ft);
+  if (reuse) *reuse = std::move(ft1);
+  return finish(postprocessor_->run(head_out, 0), rgb_t.size(2), rgb_t.size(3));
 }
 
 Prediction RiWNetImpl::finish(const Instances& instances, int64_t height, int64_t width) const {

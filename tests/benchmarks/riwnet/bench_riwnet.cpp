@@ -1,6 +1,8 @@
 // RiWNet speed on this machine: inference of a frame pair (with and without reusing frame t+1's
 // features), one training step of 2 pairs, and every module on its own. Random weights of the
-// configured shape (speed does not depend on the values).
+// configured shape: speed does not depend on the values, except that random weights score no
+// cell above the threshold, so the inference benchmarks run the kernel branch nowhere (the best
+// case); BM_CandidateHead/1 gives the head's cost with candidates on every cell (the worst case).
 //   ./build/tests/bench_riwnet                      default model (R18 x0.5, riwfpn C64, light head)
 //   RIW_RIWNET_CONFIG=my.yaml ./build/tests/bench_riwnet
 //   RIW_RIWNET_THREADS=1 ...                         threads (default: all cores)
@@ -154,6 +156,19 @@ void BM_Head(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(fixture().model->head(stages().fused).mask_features);
 }
 
+/// The inference head: Arg 0 = no candidate cell (random weights: the category branch only),
+/// Arg 1 = every cell a candidate (kernel branch and mask features on all levels, worst case).
+void BM_CandidateHead(benchmark::State& state) {
+  torch::NoGradGuard no_grad;
+  RiWNetImpl& model = *fixture().model;
+  const InferenceConfig saved = model.config().inference;
+  InferenceConfig inference = saved;
+  if (state.range(0) == 1) inference.score_threshold = 0.0;
+  model.setInference(inference);
+  for (auto _ : state) benchmark::DoNotOptimize(model.candidateHead(stages().fused).mask_features);
+  model.setInference(saved);
+}
+
 void BM_PostProcessing(benchmark::State& state) {
   torch::NoGradGuard no_grad;
   const RiWNetConfig& c = fixture().model->config();
@@ -175,6 +190,7 @@ BENCHMARK(BM_Neck)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PatchMatching)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ConvLSTM)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Head)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CandidateHead)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PostProcessing)->Unit(benchmark::kMillisecond);
 
 }  // namespace

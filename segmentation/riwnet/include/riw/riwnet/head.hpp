@@ -59,6 +59,17 @@ class SOLOv2HeadImpl : public torch::nn::Module {
   /// Returns (category logits per level [B, C, S, S], kernels per level [B, E, S, S]).
   std::pair<std::vector<torch::Tensor>, std::vector<torch::Tensor>> forward(const std::vector<torch::Tensor>& feats);
 
+  /// The pieces of forward, one level at a time (inference runs the kernel branch only where
+  /// the category branch found candidates):
+  /// level's input at S x S with the two coordinate channels, [B, in + 2, S, S];
+  torch::Tensor levelInput(const std::vector<torch::Tensor>& feats, size_t level) const;
+  /// category logits [B, C, S, S] of a level input;
+  torch::Tensor categoryLogits(const torch::Tensor& level_input);
+  /// kernel-branch features before solo_kernel, [B, channels, S, S];
+  torch::Tensor kernelFeatures(const torch::Tensor& level_input);
+  /// solo_kernel (3x3 conv) evaluated only at `cells` (flat i*S+j of image 0): [E, K].
+  torch::Tensor kernelsAt(const torch::Tensor& kernel_features, const torch::Tensor& cells);
+
  private:
   HeadConfig config_;
   torch::nn::ModuleList kernel_convs, cate_convs;

@@ -54,6 +54,11 @@ class RiWNetImpl : public torch::nn::Module {
   FrameFeatures fuseTemporal(const FrameFeatures& t, const FrameFeatures& t1);
   /// The SOLOv2 head on a (fused) pyramid.
   HeadOutput head(const FrameFeatures& p);
+  /// The head as inference needs it (image 0 only): the category branch everywhere, the kernel
+  /// branch only on levels with candidate cells (score >= inference.score_threshold) and its
+  /// last conv only at those cells, the mask features only when there is a candidate at all.
+  /// Post-processing gives exactly what it gives on head(p); other kernels are left zero.
+  HeadOutput candidateHead(const FrameFeatures& p);
 
   /// The whole network on prepared images. `features_t`, when given, stands for frame t's
   /// backbone + neck (a previous call's features_t1). prepared_t1 is ignored when temporal is off.
@@ -78,6 +83,9 @@ class RiWNetImpl : public torch::nn::Module {
   MaskFeatureHead mask_feat_head{nullptr};
 
  private:
+  /// Backbone + neck of both frames (one batched pass unless frame t's are given).
+  std::pair<FrameFeatures, FrameFeatures> pairFeatures(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
+                                                       const FrameFeatures& features_t);
   void checkImages(const torch::Tensor& rgb_t, const torch::Tensor& rgb_t1) const;
   RiWNetConfig config_;
   std::unique_ptr<SoloPostprocessor> postprocessor_;
