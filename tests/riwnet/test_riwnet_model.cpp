@@ -248,3 +248,36 @@ TEST(RiWNet, CandidateHeadGivesThePostProcessingOfTheFullHead) {
 
 }  // namespace
 }  // namespace riw::riwnet
+
+namespace riw::riwnet {
+namespace {
+
+/// Training's sparse head: same loss and same gradients as the full head.
+TEST(RiWNet, TrainingHeadGivesTheLossAndGradientsOfTheFullHead) {
+  torch::manual_seed(12);
+  RiWNet net(tinyConfig());
+  net->train();
+  const auto scenes = fourFrames();
+  const torch::Tensor t = batch(net, scenes, false), t1 = batch(net, scenes, true);
+  const FrameFeatures p = net->features(t);
+  std::vector<std::vector<LevelTargets>> targets;
+  for (const Scene& s : scenes) targets.push_back(assignTargets(s.gt, net->config().head, 16, 24));
+  auto lossAndGrads = [&](bool sparse) {
+    net->zero_grad();
+    const HeadOutput h = sparse ? net->trainingHead(p, targets) : net->head(p);
+    const LossTerms l = soloLoss(h, targets, net->config().head, 3.0);
+    l.total.backward({}, /*retain_graph=*/true);
+    std::vector<torch::Tensor> grads;
+    for (const auto& prm : net->bbox_head->parameters()) grads.push_back(prm.grad().defined() ? prm.grad().clone() : torch::zeros_like(prm));
+    return std::pair{l.total.item<double>(), grads};
+  };
+  const auto [full_loss, full_grads] = lossAndGrads(false);
+  const auto [sparse_loss, sparse_grads] = lossAndGrads(true);
+  EXPECT_NEAR(sparse_loss, full_loss, 1e-5 * std::abs(full_loss));
+  ASSERT_EQ(full_grads.size(), sparse_grads.size());
+  for (size_t i = 0; i < full_grads.size(); ++i)
+    EXPECT_TRUE(torch::allclose(sparse_grads[i], full_grads[i], 1e-3, 1e-6)) << "parameter " << i;
+}
+
+}  // namespace
+}  // namespace riw::riwnet

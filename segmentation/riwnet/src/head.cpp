@@ -114,7 +114,11 @@ torch::Tensor SOLOv2HeadImpl::kernelFeatures(const torch::Tensor& level_input) {
 }
 
 torch::Tensor SOLOv2HeadImpl::kernelsAt(const torch::Tensor& kernel_features, const torch::Tensor& cells) {
-  // The 3x3 neighbourhoods of the cells ([channels*9, K]) times the conv's weights: exactly
+  const int64_t cells_in_level = kernel_features.size(2) * kernel_features.size(3);
+  // Many cells: the convolution (oneDNN, ~300 GFLOP/s here) beats the matrix product (~40).
+  if (cells.numel() * 8 > cells_in_level)
+    return solo_kernel(kernel_features.narrow(0, 0, 1))[0].flatten(1).index_select(1, cells);
+  // Few cells: their 3x3 neighbourhoods ([channels*9, K]) times the conv's weights, exactly
   // solo_kernel's output at those cells.
   const torch::Tensor patches = F::unfold(kernel_features.narrow(0, 0, 1), F::UnfoldFuncOptions(3).padding(1))[0].index_select(1, cells);
   return torch::addmm(solo_kernel->bias.unsqueeze(1), solo_kernel->weight.reshape({solo_kernel->weight.size(0), -1}), patches);

@@ -117,6 +117,33 @@ std::pair<FrameFeatures, FrameFeatures> RiWNetImpl::pairFeatures(const torch::Te
   return {ft, ft1};
 }
 
+HeadOutput RiWNetImpl::trainingHead(const FrameFeatures& p, const std::vector<std::vector<LevelTargets>>& targets) {
+  HeadOutput out;
+  const int64_t e = config_.head.kernel_channels, batch = p[0].size(0);
+  for (size_t level = 0; level < config_.head.grids.size(); ++level) {
+    const torch::Tensor input = bbox_head->levelInput(p, level);
+    out.category.push_back(bbox_head->categoryLogits(input));
+    const int64_t s = config_.head.grids[level];
+    bool any = false;
+    for (int64_t b = 0; b < batch; ++b) any = any || targets[static_cast<size_t>(b)][level].positive_index.numel() > 0;
+    if (!any) {
+      out.kernels.push_back(torch::zeros({batch, e, s, s}, input.options()));
+      continue;
+    }
+    const torch::Tensor features = bbox_head->kernelFeatures(input);
+    std::vector<torch::Tensor> per_image;
+    for (int64_t b = 0; b < batch; ++b) {
+      const torch::Tensor cells = targets[static_cast<size_t>(b)][level].positive_index;
+      torch::Tensor k = torch::zeros({e, s * s}, input.options());
+      if (cells.numel() > 0) k = k.index_copy(1, cells, bbox_head->kernelsAt(features.narrow(0, b, 1), cells));
+      per_image.push_back(k.view({e, s, s}));
+    }
+    out.kernels.push_back(torch::stack(per_image));
+  }
+  out.mask_features = mask_feat_head->forward(p);
+  return out;
+}
+
 RiWNetOutput RiWNetImpl::forward(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
                                  const FrameFeatures& features_t) {
   RiWNetOutput out;
@@ -129,11 +156,13 @@ RiWNetOutput RiWNetImpl::forward(const torch::Tensor& prepared_t, const torch::T
 LossTerms RiWNetImpl::loss(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
                            const std::vector<GroundTruth>& gt) {
   if (static_cast<int64_t>(gt.size()) != prepared_t.size(0)) throw Error("RiWNet loss: one ground truth per image is needed");
-  const RiWNetOutput out = forward(prepared_t, prepared_t1);
-  const int64_t fh = out.head.mask_features.size(2), fw = out.head.mask_features.size(3);
+  auto [ft, ft1] = pairFeatures(prepared_t, prepared_t1, {});
+  const FrameFeatures fused = config_.temporal.enabled ? fuseTemporal(ft, ft1) : ft;
+  // The mask features are at 1/4 of the prepared size.
+  const int64_t fh = prepared_t.size(2) / 4, fw = prepared_t.size(3) / 4;
   std::vector<std::vector<LevelTargets>> targets;
   for (const GroundTruth& g : gt) targets.push_back(assignTargets(g, config_.head, fh, fw));
-  return soloLoss(out.head, targets, config_.head, config_.loss.dice_weight);
+  return soloLoss(trainingHead(fused, targets), targets, config_.head, config_.loss.dice_weight);
 }
 
 void RiWNetImpl::checkImages(const torch::Tensor& rgb_t, const torch::Tensor& rgb_t1) const {

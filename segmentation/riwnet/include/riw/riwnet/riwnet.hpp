@@ -60,6 +60,11 @@ class RiWNetImpl : public torch::nn::Module {
   /// Post-processing gives exactly what it gives on head(p); other kernels are left zero.
   HeadOutput candidateHead(const FrameFeatures& p);
 
+  /// The head as training needs it: the kernel branch only on levels where some image has a
+  /// positive cell, solo_kernel only at the positive cells (the loss reads no other kernel).
+  /// The loss and its gradients equal those of head(p); other kernels are left zero.
+  HeadOutput trainingHead(const FrameFeatures& p, const std::vector<std::vector<LevelTargets>>& targets);
+
   /// The whole network on prepared images. `features_t`, when given, stands for frame t's
   /// backbone + neck (a previous call's features_t1). prepared_t1 is ignored when temporal is off.
   RiWNetOutput forward(const torch::Tensor& prepared_t, const torch::Tensor& prepared_t1,
