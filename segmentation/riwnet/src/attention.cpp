@@ -49,7 +49,11 @@ torch::Tensor ChannelAttentionImpl::forward(const torch::Tensor& x) {
   checkFeatureMap("ChannelAttention", x, channels_);
   const int64_t batch = x.size(0);
   // Both descriptors in one batch [2B, C] so the shared MLP runs once.
-  const torch::Tensor attention = mlp->forward(torch::cat({x.mean({2, 3}), x.amax({2, 3})}, 0));
+  // Pooling ops as the reference (avg_pool2d / max_pool2d over the whole map): their backward
+  // scatters through indices, while amax's backward (an equality mask) cost ~18 ms per call here.
+  const torch::Tensor avg = torch::adaptive_avg_pool2d(x, {1, 1}).flatten(1);
+  const torch::Tensor max = std::get<0>(torch::adaptive_max_pool2d(x, {1, 1})).flatten(1);
+  const torch::Tensor attention = mlp->forward(torch::cat({avg, max}, 0));
   const torch::Tensor scale = (attention.narrow(0, 0, batch) + attention.narrow(0, batch, batch)).sigmoid_();
   return x * scale.view({batch, channels_, 1, 1});
 }
@@ -66,7 +70,8 @@ SpatialAttentionImpl::SpatialAttentionImpl() : spatial(register_module("spatial"
 
 torch::Tensor SpatialAttentionImpl::forward(const torch::Tensor& x) {
   if (x.dim() != 4) throw Error("SpatialAttention: expected a feature map [B, C, H, W], got " + shapeString(x.sizes()));
-  const torch::Tensor pooled = torch::cat({x.amax(1, /*keepdim=*/true), x.mean(1, /*keepdim=*/true)}, 1);
+  // torch.max(x, 1) as the reference's ChannelPool (index backward, unlike amax's).
+  const torch::Tensor pooled = torch::cat({std::get<0>(x.max(1, /*keepdim=*/true)), x.mean(1, /*keepdim=*/true)}, 1);
   return x * spatial(pooled).sigmoid_();  // [B,1,H,W] broadcast over channels
 }
 
