@@ -281,3 +281,29 @@ TEST(RiWNet, TrainingHeadGivesTheLossAndGradientsOfTheFullHead) {
 
 }  // namespace
 }  // namespace riw::riwnet
+
+namespace riw::riwnet {
+namespace {
+
+TEST(RiWNet, LossConfigReachesTheFocalLoss) {
+  const auto scenes = fourFrames();
+  double category[2];
+  for (int i = 0; i < 2; ++i) {
+    RiWNetConfig c = tinyConfig();
+    c.loss.focal_gamma = i == 0 ? 2.0 : 0.0;
+    c.loss.focal_alpha = i == 0 ? 0.25 : 0.5;
+    torch::manual_seed(13);
+    RiWNet net(c);
+    net->eval();  // the same BN statistics both times
+    torch::NoGradGuard no_grad;
+    const LossTerms l = net->loss(batch(net, scenes, false), batch(net, scenes, true), truths(scenes));
+    category[i] = l.category.item<double>();
+  }
+  // Every cell starts near the 0.01 prior, so the positives dominate: their weight
+  // alpha (1 - p)^gamma is 0.25 * 0.98 with the defaults and 0.5 with gamma 0, alpha 0.5 (2x).
+  EXPECT_GT(category[1], 1.7 * category[0]);
+  EXPECT_LT(category[1], 3.0 * category[0]);
+}
+
+}  // namespace
+}  // namespace riw::riwnet

@@ -39,7 +39,8 @@ torch::Tensor dynamicMasks(const torch::Tensor& kernels, const torch::Tensor& ce
 }
 
 LossTerms soloLoss(const HeadOutput& out, const std::vector<std::vector<LevelTargets>>& targets, const HeadConfig& config,
-                   double dice_weight) {
+                   double dice_weight,
+                   double focal_gamma, double focal_alpha) {
   const size_t levels = config.grids.size();
   if (out.category.size() != levels || out.kernels.size() != levels || !out.mask_features.defined())
     throw Error("SOLOv2 loss: head output must have " + std::to_string(levels) + " levels and mask features");
@@ -69,7 +70,8 @@ LossTerms soloLoss(const HeadOutput& out, const std::vector<std::vector<LevelTar
   }
   LossTerms terms;
   terms.num_positive = positives;
-  terms.category = focalLoss(torch::cat(cate_logits), torch::cat(cate_labels), static_cast<double>(positives + 1));
+  terms.category = focalLoss(torch::cat(cate_logits), torch::cat(cate_labels), static_cast<double>(positives + 1), focal_gamma,
+                             focal_alpha);
   if (dice.empty()) {
     // No positives: a zero that still reaches the mask features and kernels, so every
     // parameter gets a (zero) gradient.

@@ -162,7 +162,8 @@ LossTerms RiWNetImpl::loss(const torch::Tensor& prepared_t, const torch::Tensor&
   const int64_t fh = prepared_t.size(2) / 4, fw = prepared_t.size(3) / 4;
   std::vector<std::vector<LevelTargets>> targets;
   for (const GroundTruth& g : gt) targets.push_back(assignTargets(g, config_.head, fh, fw));
-  return soloLoss(trainingHead(fused, targets), targets, config_.head, config_.loss.dice_weight);
+  return soloLoss(trainingHead(fused, targets), targets, config_.head, config_.loss.dice_weight, config_.loss.focal_gamma,
+                  config_.loss.focal_alpha);
 }
 
 void RiWNetImpl::checkImages(const torch::Tensor& rgb_t, const torch::Tensor& rgb_t1) const {

@@ -28,9 +28,10 @@ struct LossTerms {
 /// Full SOLOv2 loss for a batch: targets[b] = assignTargets(...) of image b. Each positive cell's
 /// kernel is applied as a 1x1 conv to its image's mask features; mask = dice_weight * mean dice
 /// over all positives (0 when there are none), category = focal loss with avg_factor
-/// num_positive + 1; total = category + mask. Throws riw::Error when targets and output disagree.
+/// num_positive + 1 (focal_gamma, focal_alpha); total = category + mask. Throws riw::Error when
+/// targets and output disagree.
 LossTerms soloLoss(const HeadOutput& out, const std::vector<std::vector<LevelTargets>>& targets, const HeadConfig& config,
-                   double dice_weight = 3.0);
+                   double dice_weight = 3.0, double focal_gamma = 2.0, double focal_alpha = 0.25);
 
 /// Mask logits of the given cells: kernels [E, S, S] (one image, one level), cells [P] int64,
 /// features [E, h, w] -> [P, h, w] (the dynamic 1x1 conv, paper Eq. 2).
