@@ -127,26 +127,23 @@ RiWNetConfig RiWNetConfig::fromYaml(ConfigReader& reader) {
   return c;
 }
 
-RiWNetConfig RiWNetConfig::fromFile(const std::string& path) {
-  ConfigReader r = ConfigReader::fromFile(path);
+namespace {
+/// fromYaml with every error naming `source` (validation errors carry no file of their own).
+RiWNetConfig readNamed(ConfigReader reader, const std::string& source) {
   try {
-    return fromYaml(r);
-  } catch (const Error& e) {
-    const std::string msg = e.what();
-    if (msg.rfind(path, 0) == 0) throw;
-    throwFileError(path, 0, msg);
-  }
-}
-
-RiWNetConfig RiWNetConfig::fromString(const std::string& yaml, const std::string& source) {
-  ConfigReader r = ConfigReader::fromString(yaml, source);
-  try {
-    return fromYaml(r);
+    return RiWNetConfig::fromYaml(reader);
   } catch (const Error& e) {
     const std::string msg = e.what();
     if (msg.rfind(source, 0) == 0) throw;
     throwFileError(source, 0, msg);
   }
+}
+}  // namespace
+
+RiWNetConfig RiWNetConfig::fromFile(const std::string& path) { return readNamed(ConfigReader::fromFile(path), path); }
+
+RiWNetConfig RiWNetConfig::fromString(const std::string& yaml, const std::string& source) {
+  return readNamed(ConfigReader::fromString(yaml, source), source);
 }
 
 void RiWNetConfig::validate() const {

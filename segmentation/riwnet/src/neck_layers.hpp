@@ -14,6 +14,13 @@ inline torch::nn::Conv2d conv(int64_t in, int64_t out, int64_t k, int64_t stride
   return c;
 }
 
+/// One conv per input level: `in[i]` -> `out` channels, k x k (FPN's laterals: k = 1).
+inline torch::nn::ModuleList convsPerLevel(const std::vector<int64_t>& in, int64_t out, int64_t k, int64_t stride = 1) {
+  torch::nn::ModuleList list;
+  for (int64_t channels : in) list->push_back(conv(channels, out, k, stride));
+  return list;
+}
+
 /// Nearest upsampling of x to the spatial size of `like` (sizes need not be exact multiples).
 inline torch::Tensor upsampleTo(const torch::Tensor& x, const torch::Tensor& like) {
   namespace F = torch::nn::functional;

@@ -22,19 +22,12 @@ class FpnImpl : public NeckImpl {
  public:
   FpnImpl(const NeckConfig& config, const std::vector<int64_t>& in, bool bottom_up) : bottom_up_(bottom_up) {
     const int64_t c = config.channels;
-    lateral_convs_ = register_module("lateral_convs", torch::nn::ModuleList());
-    fpn_convs_ = register_module("fpn_convs", torch::nn::ModuleList());
-    for (int64_t channels : in) {
-      lateral_convs_->push_back(conv(channels, c, 1));
-      fpn_convs_->push_back(conv(c, c, 3));
-    }
+    const std::vector<int64_t> same(in.size(), c), above(in.size() - 1, c);
+    lateral_convs_ = register_module("lateral_convs", detail::convsPerLevel(in, c, 1));
+    fpn_convs_ = register_module("fpn_convs", detail::convsPerLevel(same, c, 3));
     if (bottom_up) {
-      downsample_convs_ = register_module("downsample_convs", torch::nn::ModuleList());
-      pafpn_convs_ = register_module("pafpn_convs", torch::nn::ModuleList());
-      for (size_t i = 0; i + 1 < in.size(); ++i) {
-        downsample_convs_->push_back(conv(c, c, 3, 2));
-        pafpn_convs_->push_back(conv(c, c, 3));
-      }
+      downsample_convs_ = register_module("downsample_convs", detail::convsPerLevel(above, c, 3, 2));
+      pafpn_convs_ = register_module("pafpn_convs", detail::convsPerLevel(above, c, 3));
     }
   }
 
@@ -62,8 +55,7 @@ class HrFpnImpl : public NeckImpl {
     int64_t total = 0;
     for (int64_t channels : in) total += channels;
     reduction_conv_ = register_module("reduction_conv", conv(total, config.channels, 1));
-    fpn_convs_ = register_module("fpn_convs", torch::nn::ModuleList());
-    for (int i = 0; i < 5; ++i) fpn_convs_->push_back(conv(config.channels, config.channels, 3));
+    fpn_convs_ = register_module("fpn_convs", detail::convsPerLevel(std::vector<int64_t>(5, config.channels), config.channels, 3));
   }
 
   std::vector<torch::Tensor> forward(const std::vector<torch::Tensor>& c) override {

@@ -8,22 +8,16 @@ namespace riw::riwnet {
 
 namespace {
 
-using detail::conv;
 using detail::upsampleTo;
 
 class RiwFpnImpl : public NeckImpl {
  public:
   RiwFpnImpl(const NeckConfig& config, const std::vector<int64_t>& in) : config_(config) {
     const int64_t c = config.channels;
-    lateral_convs_ = register_module("lateral_convs", torch::nn::ModuleList());
-    fpn_convs_ = register_module("fpn_convs", torch::nn::ModuleList());
-    for (int64_t channels : in) {
-      lateral_convs_->push_back(conv(channels, c, 1));
-      fpn_convs_->push_back(conv(c, c, 3));
-    }
+    lateral_convs_ = register_module("lateral_convs", detail::convsPerLevel(in, c, 1));
+    fpn_convs_ = register_module("fpn_convs", detail::convsPerLevel({c, c, c, c}, c, 3));
     // Progressive concatenation: [C_i, up(T_(i+1))] -> 1x1 -> T_i for C4, C3, C2.
-    fuse_convs_ = register_module("fuse_convs", torch::nn::ModuleList());
-    for (int i = 0; i < 3; ++i) fuse_convs_->push_back(conv(2 * c, c, 1));
+    fuse_convs_ = register_module("fuse_convs", detail::convsPerLevel({2 * c, 2 * c, 2 * c}, c, 1));
     if (config.pti) {
       pti_ = register_module("pti", torch::nn::ModuleList());
       for (int64_t stride : {config.pti_key_stride_c5, config.pti_key_stride_c4}) {
@@ -45,12 +39,8 @@ class RiwFpnImpl : public NeckImpl {
       fca_ = register_module("fca", MultiSpectralAttention(c, fh, fw));
     }
     if (config.bpa) {
-      downsample_convs_ = register_module("downsample_convs", torch::nn::ModuleList());
-      pafpn_convs_ = register_module("pafpn_convs", torch::nn::ModuleList());
-      for (int i = 0; i < 3; ++i) {
-        downsample_convs_->push_back(conv(c, c, 3, 2));
-        pafpn_convs_->push_back(conv(c, c, 3));
-      }
+      downsample_convs_ = register_module("downsample_convs", detail::convsPerLevel({c, c, c}, c, 3, 2));
+      pafpn_convs_ = register_module("pafpn_convs", detail::convsPerLevel({c, c, c}, c, 3));
     }
   }
 
