@@ -133,7 +133,7 @@ std::vector<std::pair<size_t, size_t>> hungarianMatch(const IouMatrix& m, double
   std::vector<std::pair<size_t, size_t>> pairs;
   if (m.rows() == 0 || m.cols() == 0) return pairs;
 
-  // Square padding with dummy rows/columns of cost 0; real entries cost -IoU, and 0 when they
+  // Padded to a square with extra rows/columns (no instance) of cost 0; real entries cost -IoU, and 0 when they
   // are below min_iou, so that only pairs that can count compete for the assignment.
   const size_t n = std::max(m.rows(), m.cols());
   std::vector<double> cost(n * n, 0.0);
