@@ -21,11 +21,15 @@ Command addRunCommand(CLI::App& root);           // cmd_run.cpp
 Command addEvalCommand(CLI::App& root);          // cmd_eval.cpp
 Command addMapEvalCommand(CLI::App& root);       // cmd_map_eval.cpp
 Command addCompareCommand(CLI::App& root);       // cmd_compare.cpp
+Command addTrainCommand(CLI::App& root);         // cmd_train.cpp
+Command addSegmentEvalCommand(CLI::App& root);   // cmd_segment_eval.cpp
+Command addSegmentCommand(CLI::App& root);       // cmd_segment.cpp
 
 /// All subcommands, in the order `riwslam --help` lists them.
 inline std::vector<Command> addAllCommands(CLI::App& root) {
   return {addSynthCommand(root), addSynthDatasetCommand(root), addRunCommand(root), addEvalCommand(root), addMapEvalCommand(root),
-          addCompareCommand(root)};
+          addCompareCommand(root), addTrainCommand(root),
+          addSegmentCommand(root), addSegmentEvalCommand(root)};
 }
 
 }  // namespace riw::app

@@ -5,6 +5,7 @@
 // poses, intrinsics, frame count and image size agree with the scene. Plus `riwslam synth
 // --vkitti2-out`.
 #include <riw/core/error.hpp>
+#include <riw/datasets/segmentation_dataset.hpp>
 #include <riw/datasets/synth/generator.hpp>
 #include <riw/datasets/synth/vkitti2_export.hpp>
 #include <riw/datasets/vkitti2.hpp>
@@ -322,6 +323,28 @@ TEST(Vkitti2SynthCli, WritesTheVkitti2Layout) {
   ASSERT_TRUE(cv::imencode(".jpg", png, jpg, {cv::IMWRITE_JPEG_QUALITY, 95}));
   EXPECT_TRUE(std::string(jpg.begin(), jpg.end()) ==
               test::readFile(dir.file("vk/Scene07/clone/frames/rgb/Camera_0/rgb_00001.jpg")));
+}
+
+// The training index reads the same tree: every variation's frames as pairs, with the reader's
+// moving masks (equal to the generator's, as checked above), clone counted as clear weather.
+TEST(Vkitti2SynthFixture, SegmentationDatasetListsPairsWithMovingMasks) {
+  const Fixture& f = fixture();
+  SegmentationDatasetOptions o;
+  o.split = "all";
+  const SegmentationDataset all = SegmentationDataset::open(f.dir.path(), o);
+  ASSERT_EQ(all.size(), 2 * kFrames);
+  o.subset = "fog";
+  const SegmentationDataset fog = SegmentationDataset::open(f.dir.path(), o);
+  ASSERT_EQ(fog.size(), kFrames);
+  o.subset = "clear";
+  const SegmentationDataset clear = SegmentationDataset::open(f.dir.path(), o);
+  ASSERT_EQ(clear.size(), kFrames);
+  for (size_t i = 0; i < kFrames; ++i) {
+    EXPECT_EQ(fog.sample(i).variant, "fog");
+    const SegmentationPair p = clear.load(i);
+    EXPECT_EQ(cv::countNonZero((p.mask_t != 0) != (f.renders[i].moving_id != 0)), 0) << "frame " << i;
+  }
+  EXPECT_THAT(clear.sample(kFrames - 1).image_t1, HasSubstr("rgb_00003.jpg"));
 }
 
 TEST(Vkitti2SynthCli, UnwritableDirectoryIsAnError) {

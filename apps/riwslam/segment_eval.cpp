@@ -1,0 +1,111 @@
+#include "segment_eval.hpp"
+
+#include <riw/core/error.hpp>
+#include <riw/core/progress.hpp>
+#include <riw/datasets/segmentation_dataset.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <memory>
+#include <tuple>
+
+namespace riw::app {
+
+ScoringInput subsetScoringInput(const std::string& root, const std::vector<std::string>& subsets,
+                                const std::string& split) {
+  struct Source {
+    size_t dataset, sample;
+    std::vector<size_t> groups;
+  };
+  auto datasets = std::make_shared<std::vector<SegmentationDataset>>();
+  std::map<std::pair<std::string, std::string>, size_t> index_of;  // (image_t, image_t1) -> source
+  std::vector<Source> sources;
+  for (size_t g = 0; g < subsets.size(); ++g) {
+    SegmentationDatasetOptions options;
+    options.subset = subsets[g];
+    options.split = split;
+    datasets->push_back(SegmentationDataset::open(root, options));
+    const SegmentationDataset& d = datasets->back();
+    for (size_t i = 0; i < d.size(); ++i) {
+      const auto key = std::make_pair(d.sample(i).image_t, d.sample(i).image_t1);
+      auto [it, fresh] = index_of.emplace(key, sources.size());
+      if (fresh) sources.push_back({datasets->size() - 1, i, {}});
+      std::vector<size_t>& groups = sources[it->second].groups;
+      if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+    }
+  }
+  // Consecutive frames of one scene and variant next to each other: a segmenter can reuse t+1.
+  std::stable_sort(sources.begin(), sources.end(), [&](const Source& a, const Source& b) {
+    const SegmentationSample& x = (*datasets)[a.dataset].sample(a.sample);
+    const SegmentationSample& y = (*datasets)[b.dataset].sample(b.sample);
+    return std::tie(x.scene, x.variant, x.frame) < std::tie(y.scene, y.variant, y.frame);
+  });
+  ScoringInput input;
+  input.groups = subsets;
+  auto where = std::make_shared<std::vector<std::pair<size_t, size_t>>>();
+  for (const Source& s : sources) {
+    input.pair_groups.push_back(s.groups);
+    where->emplace_back(s.dataset, s.sample);
+  }
+  input.load = [datasets, where](size_t i) {
+    const auto [dataset, sample] = where->at(i);
+    SegmentationPair p = (*datasets)[dataset].load(sample);
+    return LabelledPair{std::move(p.image_t), std::move(p.image_t1), std::move(p.mask_t)};
+  };
+  return input;
+}
+
+SequencePairReader::SequencePairReader(const KittiSequence& sequence, std::string variant)
+    : sequence_(sequence), variant_(std::move(variant)) {
+  if (!sequence_.hasImages(variant_))
+    throwFileError(sequence_.directory() + "/" + variant_, 0, "no images (expected " + variant_ + "/000000.png)");
+}
+
+cv::Mat SequencePairReader::image(size_t i) {
+  const auto it = cache_.find(i);
+  if (it != cache_.end()) return it->second;
+  const std::string path = sequence_.imagePath(i, variant_);
+  cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
+  if (m.empty()) throwFileError(path, 0, "cannot read the image");
+  while (cache_.size() >= 2) cache_.erase(cache_.begin());  // frames go forward: drop the oldest
+  cache_.emplace(i, m);
+  return m;
+}
+
+std::pair<cv::Mat, cv::Mat> SequencePairReader::pair(size_t t) {
+  cv::Mat image_t = image(t);
+  cv::Mat image_t1 = image(pairedFrame(t, sequence_.size()));
+  if (image_t1.size() != image_t.size())
+    throwFileError(sequence_.imagePath(pairedFrame(t, sequence_.size()), variant_), 0,
+                   "size differs from " + sequence_.imagePath(t, variant_));
+  return {image_t, image_t1};
+}
+
+PointMetricCounts scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress,
+                                     const PointMetricConfig& config) {
+  if (!sequence.hasLabels())
+    throwFileError(sequence.directory() + "/labels", 0, "no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)");
+  SequencePairReader reader(sequence, "image_2");
+  FrameContent what;  // scan + labels
+  PointMetricCounts total;
+  Progress bar("segment-eval " + sequence.name(), sequence.size(), progress);
+  for (size_t t = 0; t < sequence.size(); ++t) {
+    const auto [image_t, image_t1] = reader.pair(t);
+    const Frame frame = sequence.load(t, what);
+    SegmentationContext ctx;
+    ctx.scan = &frame.scan;
+    ctx.calib = &sequence.calibration();
+    const InstanceMasks masks = segmenter.segment(image_t, image_t1, ctx);
+    const cv::Mat ids = masks.ids.empty() ? cv::Mat::zeros(image_t.size(), CV_16UC1) : masks.ids;
+    if (ids.type() != CV_16UC1 || ids.size() != image_t.size())
+      throw Error(segmenter.name() + " segmenter: returned an id image of the wrong size or type for " +
+                  sequence.imagePath(t));
+    total += countPointMetrics(ids, projectLabels(frame.scan, sequence.calibration(), image_t.size()), config);
+    bar.tick();
+  }
+  bar.done();
+  return total;
+}
+
+}  // namespace riw::app

@@ -1,0 +1,44 @@
+#pragma once
+// What `riwslam segment-eval` and `riwslam segment` feed a MotionSegmenter: the subsets of a
+// segmentation dataset as one ScoringInput, KITTI sequences scored against SemanticKITTI point
+// labels, and frame pairs read in order. Any segmenter from the registry plugs in.
+#include <riw/datasets/kitti_sequence.hpp>
+#include <riw/segmentation/kitti_point_metrics.hpp>
+#include <riw/segmentation/motion_segmenter.hpp>
+#include <riw/segmentation/segmenter_scoring.hpp>
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace riw::app {
+
+/// The subsets of one dataset root (SegmentationDataset::open(root, {subset, split}) each, so a
+/// bad root, subset or split fails here, before any model is loaded). Every distinct pair is
+/// listed once, counted in each subset that holds it, in (scene, variant, frame) order.
+ScoringInput subsetScoringInput(const std::string& root, const std::vector<std::string>& subsets,
+                                const std::string& split);
+
+/// Reads the image pair (t, pairedFrame(t)) of a sequence; going through the frames in order
+/// decodes each image once.
+class SequencePairReader {
+ public:
+  SequencePairReader(const KittiSequence& sequence, std::string variant);
+  std::pair<cv::Mat, cv::Mat> pair(size_t t);
+
+ private:
+  cv::Mat image(size_t i);
+  const KittiSequence& sequence_;
+  std::string variant_;
+  std::map<size_t, cv::Mat> cache_;  // the last two images read
+};
+
+/// Runs `segmenter` on every frame of a labelled KITTI sequence (image_2, pair t+1 or t-1 for the
+/// last) and adds up countPointMetrics against the labels projected into image_2. The context
+/// carries the scan and calibration. Throws riw::Error naming the folder when the sequence has
+/// no labels or no image_2.
+PointMetricCounts scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress = true,
+                                     const PointMetricConfig& config = {});
+
+}  // namespace riw::app
