@@ -33,10 +33,7 @@ void readConfigFile(const std::string& path, synth::ScenarioConfig& scene, synth
   ConfigReader sc = root.section("scene");
   scene.read(sc);
   ConfigReader lidar = root.section("lidar");
-  lidar.get("azimuth_steps", seq.lidar.azimuth_steps, 16, 20000)
-      .get("max_range", seq.lidar.max_range, 1.0, 1000.0)
-      .get("min_range", seq.lidar.min_range, 0.0, 100.0)
-      .get("range_noise_sigma", seq.lidar.range_noise_sigma, 0.0, 1.0);
+  seq.lidar.read(lidar);
   ConfigReader cam = root.section("camera");
   cam.get("noise_sigma", seq.camera.noise.gaussian_sigma, 0.0f, 100.0f)
       .get("shot_noise", seq.camera.noise.shot_noise, 0.0f, 10.0f)

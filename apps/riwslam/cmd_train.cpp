@@ -35,6 +35,7 @@ struct TrainArgs {
   uint64_t seed = 1;
   int threads = 0;
   bool quiet = false;
+  bool export_only = false;
 };
 
 #ifdef RIW_HAVE_RIWNET
@@ -107,12 +108,25 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
       if (net.toYaml() != trainer->model()->config().toYaml() || train.toYaml() != trainer->trainConfig().toYaml())
         throw Error(a.config + ": differs from the configuration of checkpoint " + a.resume);
     }
-    if (cli.count("--steps") && a.steps != trainer->trainConfig().steps)
-      throw Error(a.resume + ": trained for " + std::to_string(trainer->trainConfig().steps) + " steps; --steps cannot change it");
+    if (cli.count("--steps") && a.steps != trainer->trainConfig().steps) {
+      try {
+        trainer->setSteps(a.steps);
+      } catch (const Error& e) {
+        throw Error(a.resume + ": " + e.what());
+      }
+    }
     if (cli.count("--seed") && a.seed != trainer->seed()) throw Error(a.resume + ": was started with another --seed");
     if (!a.backbone_weights.empty()) throw Error("train: --backbone-weights only starts a run; it cannot join --resume");
+    if (a.export_only) {
+      // A look at a run in progress: the weights as they stand, the checkpoint left as it is.
+      trainer->saveModel(a.out);
+      spdlog::info("train: model of {} at step {}/{} written to {}", a.resume, trainer->step(),
+                   trainer->trainConfig().steps, a.out);
+      return 0;
+    }
     spdlog::info("train: resuming {} at step {}/{}", a.resume, trainer->step(), trainer->trainConfig().steps);
   } else {
+    if (a.export_only) throw Error("train: --export-only needs --resume CKPT");
     if (a.config.empty()) throw Error("train: --config is required (or --resume)");
     auto [net, train] = readTrainingConfig(a.config);
     if (cli.count("--steps")) train.steps = a.steps;
@@ -153,13 +167,14 @@ Command addTrainCommand(CLI::App& root) {
   cli->add_option("--subset", args->subset, "Weather subset to train on")
       ->check(CLI::IsMember({"all", "clear", "fog", "rain", "illumination"}))
       ->capture_default_str();
-  cli->add_option("--steps", args->steps, "Optimiser steps (overrides train.steps)")->check(CLI::PositiveNumber);
+  cli->add_option("--steps", args->steps, "Optimiser steps (overrides train.steps; with --resume only while the steps taken keep their learning rates)")->check(CLI::PositiveNumber);
   cli->add_option("--resume", args->resume, "Continue this checkpoint (same data; bit-for-bit the same schedule)");
   cli->add_option("--checkpoint", args->checkpoint, "Checkpoint path (default: OUT.ckpt)");
   cli->add_option("--seed", args->seed, "Seed of initial weights, sample order and augmentation")->capture_default_str();
   cli->add_option("--backbone-weights", args->backbone_weights, "torchvision ResNet state dict (Python torch.save) to start the backbone from");
   cli->add_option("--threads", args->threads, "LibTorch threads (0 = every core)")->capture_default_str();
   cli->add_flag("--quiet", args->quiet, "No progress lines");
+  cli->add_flag("--export-only", args->export_only, "With --resume: write --out from the checkpoint's weights as they stand and stop (the run is not continued)");
   return {cli, [args, cli] {
 #ifdef RIW_HAVE_RIWNET
             return runTrain(*args, *cli);

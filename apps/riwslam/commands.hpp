@@ -24,12 +24,13 @@ Command addCompareCommand(CLI::App& root);       // cmd_compare.cpp
 Command addTrainCommand(CLI::App& root);         // cmd_train.cpp
 Command addSegmentEvalCommand(CLI::App& root);   // cmd_segment_eval.cpp
 Command addSegmentCommand(CLI::App& root);       // cmd_segment.cpp
+Command addScanStatsCommand(CLI::App& root);     // cmd_scan_stats.cpp
 
 /// All subcommands, in the order `riwslam --help` lists them.
 inline std::vector<Command> addAllCommands(CLI::App& root) {
   return {addSynthCommand(root), addSynthDatasetCommand(root), addRunCommand(root), addEvalCommand(root), addMapEvalCommand(root),
           addCompareCommand(root), addTrainCommand(root),
-          addSegmentCommand(root), addSegmentEvalCommand(root)};
+          addSegmentCommand(root), addSegmentEvalCommand(root), addScanStatsCommand(root)};
 }
 
 }  // namespace riw::app

@@ -111,6 +111,10 @@ nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p,
                          {"instances", k.instances},
                          {"segmentation_ms", k.segmentation_ms},
                          {"frames_waited", k.frames_waited},
+                         {"segmented", k.segmented},
+                         {"tracked_before_masks", k.tracked_before_masks},
+                         {"segmentation_skipped", k.segmentation_skipped},
+                         {"masks_late", k.masks_late},
                          {"mask_removed", k.dynamic.mask_removed},
                          {"cluster_removed", k.dynamic.cluster_removed},
                          {"labelled_dynamic", k.labelled_dynamic},
@@ -170,7 +174,8 @@ PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
   if (o.map_out.empty()) config.fuse_map = false;  // nobody reads the map: no fusion work
   const bool visual = config.mode == slam::PipelineMode::kVisualLidar;
   const SegmenterRegistry registry = makeSegmenterRegistry();
-  std::unique_ptr<MotionSegmenter> segmenter = registry.create(o.segmenter, parseSegmenterOptions(o.segmenter_options));
+  std::unique_ptr<MotionSegmenter> segmenter =
+      registry.create(o.segmenter, pipelineSegmenterOptions(o.segmenter, parseSegmenterOptions(o.segmenter_options)));
   const bool oracle = o.segmenter == "oracle";
   if (visual && !seq.hasImages(o.image_variant))
     throw Error(seq.directory() + ": --mode visual-lidar needs " + o.image_variant + "/*.png");

@@ -1,7 +1,7 @@
 // Issue goal: on a static synthetic route the visual-lidar pipeline is no worse than lidar mode.
 // 120 frames (~80 m) of the seed-21 urban loop without moving cars, both modes, KITTI metric on
-// 20 and 50 m segments. Measured: visual-lidar 0.085 %, lidar 0.090 % (on the 400-frame route:
-// 0.042 % vs 0.050 %).
+// 20 and 50 m segments. Measured: visual-lidar 0.058 %, lidar 0.057 % (keyframes every 2.0 m
+// instead of 1.5 m: visual-lidar 0.069 %).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 

@@ -9,7 +9,9 @@
 #include <riw/datasets/synth/sequence_writer.hpp>
 #include <sys/resource.h>
 
+#include <cmath>
 #include <memory>
+#include <vector>
 
 #include "test_support.hpp"
 
@@ -87,6 +89,38 @@ void BM_CameraRender(benchmark::State& state) {
   state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CameraRender)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// The last stage of an image alone: the scene's camera effects (blur, noise, white balance,
+/// tone curve, chroma softness) on a rendered frame, against the plain gamma + 8-bit noise.
+void BM_CameraEffects(benchmark::State& state) {
+  World& w = world();
+  const CameraFrame f = w.renderer->renderCamera(5, Lighting::fromDaylight(w.scene.sun));
+  const bool effects = state.range(0) != 0;
+  CameraEffects fx = w.scene.camera_effects;
+  fx.enabled = effects;
+  size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(cameraImage(f.linear_rgb, fx, i++, 7, SensorNoise{}).data);
+  state.SetLabel(effects ? "camera effects" : "toSensorImage");
+}
+BENCHMARK(BM_CameraEffects)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// The sky model per escaping ray (gradient, glow, sun disc; clouds with Arg = cover %), over
+/// the view directions of image_2's upper half.
+void BM_SkyRadiance(benchmark::State& state) {
+  DaylightParams p;
+  p.cloud_cover = static_cast<double>(state.range(0)) / 100.0;
+  p.cloud_seed = 3;
+  const Lighting l = Lighting::fromDaylight(makeDaylight(p));
+  std::vector<Eigen::Vector3f> dirs;
+  for (int v = 0; v < 64; ++v)
+    for (int u = 0; u < 256; ++u)
+      dirs.push_back(Eigen::Vector3f(std::cos(u * 0.005f), std::sin(u * 0.005f), 0.005f + 0.004f * static_cast<float>(v)).normalized());
+  for (auto _ : state)
+    for (const Eigen::Vector3f& d : dirs) benchmark::DoNotOptimize(skyRadiance(l, d));
+  state.counters["ns_per_ray"] = benchmark::Counter(static_cast<double>(state.iterations() * dirs.size()),
+                                                    benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_SkyRadiance)->Arg(0)->Arg(50)->Unit(benchmark::kMillisecond);
 
 /// What `riwslam synth` does per frame: render both sensors, encode and write the velodyne
 /// scan, labels, image_2 and moving mask.

@@ -181,7 +181,11 @@ TEST_F(SynthSequence, ConsecutiveStaticPointsAlignUnderTheGroundTruth) {
     const SE3 velo_k = scene_->veloPose(k);
     std::vector<double> err;
     for (size_t i = 0; i < c.size(); i += 7) {
-      if (isMovingClass(labelClass(c.label[i])) || labelClass(c.label[i]) == cls::kCar) continue;
+      const uint16_t cl = labelClass(c.label[i]);
+      if (isMovingClass(cl) || cl == cls::kCar) continue;
+      // Grass and foliage return from inside their volume (Material::lidar_penetration): far
+      // behind their mesh along a grazing ray by design. Hard surfaces only.
+      if (cl == cls::kVegetation || cl == cls::kTerrain) continue;
       const Eigen::Vector3d q = T * c.xyz[i].cast<double>();
       // Distance along the same direction to the surface seen from scan k's origin.
       const double r = renderer.castRay(velo_k.translation(), velo_k.rotation() * q.normalized(), 200.0);

@@ -75,7 +75,7 @@ TEST(SynthLidar, Hdl64LayoutHasTwoBlocks) {
 TEST(SynthLidar, RangesMatchThePlaneAndTheWall) {
   const Scene scene = analyticScene();
   SceneRenderer r(scene);
-  LidarConfig cfg;
+  LidarConfig cfg = LidarConfig::ideal();  // the closed forms: no per-beam offsets or dropouts
   cfg.noise_seed = 5;
   const LidarScan scan = r.scanLidar(0, cfg);
   const std::vector<double> elev = hdl64Elevations();

@@ -100,6 +100,36 @@ TEST(Trainer, ResumedRunEndsBitForBitWhereTheStraightRunEnds) {
   for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i].second, b[i].second)) << a[i].first;
 }
 
+TEST(Trainer, ARunShortenedOnResumeEndsWhereAStraightRunOfTheNewLengthEnds) {
+  torch::set_num_threads(1);
+  riw::test::TempDir dir;
+  writeBoxSequence(dir.path());
+  // decay_at 0.75 / 0.92: the 4-step schedule decays at step 3, the 12-step one at 9 and 11;
+  // steps 0-1 (warm-up) have the same learning rates in both.
+  Trainer straight(test::tinyConfig(), quickTraining(4), boxData(dir.path()), 5);
+  for (int i = 0; i < 4; ++i) straight.trainStep();
+  const std::string ckpt = dir.file("run.ckpt");
+  {
+    Trainer longer(test::tinyConfig(), quickTraining(12), boxData(dir.path()), 5);
+    longer.trainStep();
+    longer.trainStep();
+    longer.saveCheckpoint(ckpt);
+  }
+  auto resumed = Trainer::resume(ckpt, boxData(dir.path()));
+  EXPECT_THAT(test::errorOf([&] { resumed->setSteps(1); }), HasSubstr("past that already"));
+  // A 2-step schedule decays at step 1: step 1 would have had another learning rate.
+  EXPECT_THAT(test::errorOf([&] { resumed->setSteps(2); }), HasSubstr("step 1 would have had another learning rate"));
+  EXPECT_EQ(resumed->trainConfig().steps, 12);
+  resumed->setSteps(4);
+  EXPECT_TRUE(resumed->run(ckpt, nullptr, nullptr));
+  EXPECT_EQ(resumed->step(), 4);
+  const auto a = namedTensors(*straight.model()), b = namedTensors(*resumed->model());
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i].second, b[i].second)) << a[i].first;
+  // The checkpoint now records the new length.
+  EXPECT_EQ(Trainer::resume(ckpt, boxData(dir.path()))->trainConfig().steps, 4);
+}
+
 TEST(Trainer, RefusesOtherDataAndFilesThatAreNoCheckpoint) {
   torch::set_num_threads(1);
   riw::test::TempDir dir;
@@ -138,7 +168,17 @@ TEST(TrainCli, TrainsResumesAndWritesALoadableModel) {
   // Resuming a finished run writes the model again; changing its schedule is refused.
   r = riw::test::runCli("train --data " + dir.path() + " --resume " + out + ".ckpt --out " + out + " --steps 3");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT((r.out + r.err), HasSubstr("--steps cannot change it"));
+  EXPECT_THAT((r.out + r.err), HasSubstr("cannot change the run from 2 to 3 steps at step 2: step 1 would have had another learning rate"));
+  // --export-only writes the checkpoint's weights without training; it needs --resume.
+  r = riw::test::runCli("train --data " + dir.path() + " --resume " + out + ".ckpt --out " + dir.file("e.pt") + " --export-only");
+  ASSERT_EQ(r.exit_code, 0) << (r.out + r.err);
+  EXPECT_THAT((r.out + r.err), HasSubstr("at step 2/2"));
+  const auto exported = namedTensors(*loadModel(dir.file("e.pt"))), trained = namedTensors(*loadModel(out));
+  ASSERT_EQ(exported.size(), trained.size());
+  for (size_t i = 0; i < exported.size(); ++i) EXPECT_TRUE(torch::equal(exported[i].second, trained[i].second)) << exported[i].first;
+  r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("tiny.yaml") + " --out " + dir.file("x.pt") + " --export-only");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT((r.out + r.err), HasSubstr("--export-only needs --resume"));
   // Unknown keys in the train section name the file and line.
   std::ofstream(dir.file("bad.yaml")) << "train:\n  lr: 0.01\n  momentun: 0.9\n";
   r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("bad.yaml") + " --out " + out);

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "gated_segmenter.hpp"
+
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -27,6 +29,13 @@ class SlowSquareSegmenter final : public MotionSegmenter {
   }
   std::atomic<int>* calls_;
 };
+
+SegmentationRequest requestFor(size_t id) {
+  SegmentationRequest r;
+  r.keyframe_id = id;
+  r.image_t = cv::Mat::zeros(4, 4, CV_8UC3);
+  return r;
+}
 
 class ThrowingSegmenter final : public MotionSegmenter {
  public:
@@ -68,6 +77,38 @@ TEST(AsyncSegmenter, ErrorsAreReportedNotThrownAcrossThreads) {
   const SegmentationResult res = seg.wait(7);
   EXPECT_NE(res.error.find("model exploded"), std::string::npos);
   EXPECT_TRUE(res.masks.ids.empty());
+}
+
+TEST(AsyncSegmenter, LatestOnlySegmentsTheNewestWaitingRequestAndSkipsTheOlderOnes) {
+  GatedSegmenter::Gate gate;
+  AsyncSegmenter seg(std::make_unique<GatedSegmenter>(&gate), /*latest_only=*/true);
+  seg.submit(requestFor(0));
+  gate.waitStarted(1);  // 0 runs (blocked in the gate) while 1, 2, 3 queue up
+  for (size_t k : {1u, 2u, 3u}) seg.submit(requestFor(k));
+  EXPECT_FALSE(seg.waitFor(0, 20).has_value());  // still running: the wait is bounded
+  EXPECT_EQ(seg.pending(), 4u);
+  gate.release();
+  const SegmentationResult r0 = seg.wait(0), r1 = seg.wait(1), r2 = seg.wait(2), r3 = seg.wait(3);
+  EXPECT_FALSE(r0.skipped);
+  EXPECT_EQ(r0.masks.scores.size(), 1u);
+  for (const SegmentationResult* r : {&r1, &r2}) {
+    EXPECT_TRUE(r->skipped) << r->keyframe_id;
+    EXPECT_TRUE(r->masks.ids.empty());
+    EXPECT_TRUE(r->error.empty());
+  }
+  EXPECT_FALSE(r3.skipped);
+  EXPECT_EQ(r3.masks.scores.size(), 1u);
+  EXPECT_EQ(gate.startedCount(), 2);  // the segmenter ran on 0 and 3 only
+  EXPECT_EQ(seg.pending(), 0u);
+}
+
+TEST(AsyncSegmenter, WithoutLatestOnlyEveryRequestIsSegmentedInOrder) {
+  GatedSegmenter::Gate gate;
+  AsyncSegmenter seg(std::make_unique<GatedSegmenter>(&gate));
+  for (size_t k : {0u, 1u, 2u}) seg.submit(requestFor(k));
+  gate.release();
+  for (size_t k : {0u, 1u, 2u}) EXPECT_FALSE(seg.wait(k).skipped);
+  EXPECT_EQ(gate.startedCount(), 3);
 }
 
 TEST(AsyncSegmenter, OracleUsesTheDatasetMask) {

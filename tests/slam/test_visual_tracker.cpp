@@ -183,6 +183,13 @@ TEST(VisualKeyframeSelector, DecidesByIntervalVisibilityInliersAndMotion) {
   EXPECT_EQ(decideKeyframe(c, 2, tracked(0.9, 800, 1000, pose(0, 2.5, 0))).reason, KeyframeReason::kTranslation);
   EXPECT_EQ(decideKeyframe(c, 2, tracked(0.9, 800, 1000, pose(0, 0.5, 12))).reason, KeyframeReason::kRotation);
   EXPECT_EQ(decideKeyframe(c, 2, tracked(0.9, 800, 1000, small, false)).reason, KeyframeReason::kTrackingFailed);
+  // min_motion_interval 2: motion alone waits for the second frame, the quality triggers do not.
+  c.min_motion_interval = 2;
+  EXPECT_FALSE(decideKeyframe(c, 1, tracked(0.9, 800, 1000, pose(0, 2.5, 0))).insert);
+  EXPECT_FALSE(decideKeyframe(c, 1, tracked(0.9, 800, 1000, pose(0, 0.5, 12))).insert);
+  EXPECT_EQ(decideKeyframe(c, 1, tracked(0.65, 800, 1000, pose(0, 2.5, 0))).reason, KeyframeReason::kVisibility);
+  EXPECT_EQ(decideKeyframe(c, 1, tracked(0.9, 800, 1000, small, false)).reason, KeyframeReason::kTrackingFailed);
+  EXPECT_EQ(decideKeyframe(c, 2, tracked(0.9, 800, 1000, pose(0, 2.5, 0))).reason, KeyframeReason::kTranslation);
   EXPECT_EQ(keyframeReasonName(KeyframeReason::kVisibility), "visibility");
 
   KeyframeSelector sel(c);

@@ -9,22 +9,14 @@
 #include <cmath>
 #include <vector>
 
+#include <riw/datasets/synth/sky.hpp>
+
 #include "embree_scene.hpp"
+#include "material_shading.hpp"
 #include "random.hpp"
 #include "texture.hpp"
 
 namespace riw::synth {
-namespace {
-
-Eigen::Vector3f skyRadiance(const Lighting& L, const Eigen::Vector3f& d) {
-  const float up = std::clamp(d.z(), 0.0f, 1.0f);
-  Eigen::Vector3f c = L.sky_horizon + (L.sky_zenith - L.sky_horizon) * std::sqrt(up);
-  const float cs = std::max(0.0f, d.dot(L.sun_direction));
-  c += L.sun_color * (3.0f * std::pow(cs, 800.0f) + 0.25f * std::pow(cs, 12.0f));
-  return c;
-}
-
-}  // namespace
 
 CameraFrame SceneRenderer::renderCamera(size_t frame, const Lighting& lighting, const CameraRenderOptions& options) {
   const Scene& s = impl_->scene;
@@ -59,6 +51,7 @@ CameraFrame SceneRenderer::renderCameraAt(const SE3& T_world_cam, const PinholeC
   out.sun_visible.create(h, w, CV_8U);
   if (options.compute_normals) out.normal.create(h, w, CV_32FC3);
   out.sun_direction = lighting.sun_direction.normalized();
+  out.exposure = lighting.exposure;
   out.T_world_cam = T_world_cam;
   out.time = im.time;
   const Eigen::Matrix3f R = T_world_cam.rotation().cast<float>();
@@ -112,8 +105,8 @@ CameraFrame SceneRenderer::renderCameraAt(const SE3& T_world_cam, const PinholeC
             spec_w[k] += 0.8f * lighting.road_wetness;
             shin[k] = std::max(shin[k], 60.0f);
           }
-          normals[k] = n;
-          ndl[k] = n.dot(Ldir);
+          normals[k] = im.shadingNormal(hit, n, dirs[k]);  // smooth where the mesh has vertex normals
+          ndl[k] = normals[k].dot(Ldir);
           if (ndl[k] > 0 && sun_on && lighting.shadows) {
             sorg[k] = p + 0.01f * n;
             svalid[k] = 1;
@@ -140,17 +133,10 @@ CameraFrame SceneRenderer::renderCameraAt(const SE3& T_world_cam, const PinholeC
             const bool lit = ndl[k] > 0 && sun_on && !(svalid[k] && blocked[k]);
             const Eigen::Vector3f ambient = lighting.ambient * (0.55f + 0.45f * n.z());
             color = albedo[k].cwiseProduct(ambient);
-            if (lit) {
-              color += albedo[k].cwiseProduct(lighting.sun_color) * ndl[k];
-              const Eigen::Vector3f hv = (Ldir - dir).normalized();
-              if (spec_w[k] > 0) color += lighting.sun_color * (spec_w[k] * std::pow(std::max(0.0f, n.dot(hv)), shin[k]));
-            }
-            if (spec_w[k] > 0) {  // mirror-like sky reflection, Schlick-weighted
-              const float ndv = n.dot(dir);
-              const Eigen::Vector3f refl = dir - 2.0f * ndv * n;
-              const float fres = 0.04f + 0.96f * std::pow(1.0f + ndv, 5.0f);
-              color += (0.35f * spec_w[k] * fres) * skyRadiance(lighting, refl).cwiseMin(Eigen::Vector3f::Constant(1.5f));
-            }
+            if (lit) color += albedo[k].cwiseProduct(lighting.sun_color) * ndl[k];
+            const Material& m = scene.materials[im.materialOf(hit)];
+            if (spec_w[k] > 0 || m.clearcoat > 0)  // highlights and reflections (material_shading.hpp)
+              color += specularRadiance(m, albedo[k], {n, dir, Ldir, lit, spec_w[k], shin[k]}, lighting);
             out.range.at<float>(v, u) = hit.t;
             out.depth.at<float>(v, u) = hit.t * inv_norms[k];
             out.semantic.at<uint16_t>(v, u) = o.semantic_class;
@@ -166,7 +152,7 @@ CameraFrame SceneRenderer::renderCameraAt(const SE3& T_world_cam, const PinholeC
       }
     }
   });
-  out.bgr = toSensorImage(out.linear_rgb, options.noise, noise_seed);
+  if (options.make_bgr) out.bgr = toSensorImage(out.linear_rgb, options.noise, noise_seed);
   return out;
 }
 

@@ -17,6 +17,7 @@ struct RayHit {
   float t = std::numeric_limits<float>::infinity();  // distance along the unit direction
   int object = -1;                                    // Scene::objects index, -1 = miss
   int triangle = -1;                                  // triangle of the object's mesh
+  float u = 0, v = 0;                                 // barycentrics: p = (1-u-v) p0 + u p1 + v p2
   bool hit() const { return object >= 0; }
 };
 
@@ -56,6 +57,22 @@ struct SceneRenderer::Impl {
   Eigen::Vector3f worldNormal(const RayHit& h) const {
     const SceneObject& o = scene.objects[static_cast<size_t>(h.object)];
     return object_R[static_cast<size_t>(h.object)] * mesh_normals[o.mesh][static_cast<size_t>(h.triangle)];
+  }
+  /// World-frame shading normal at a hit: the mesh's vertex normals interpolated with the
+  /// hit's barycentrics (smooth car bodies), else `facing`, the face normal turned towards the
+  /// viewer. Kept on facing's side and, at silhouettes, bent to face the view ray `dir`.
+  Eigen::Vector3f shadingNormal(const RayHit& h, const Eigen::Vector3f& facing, const Eigen::Vector3f& dir) const {
+    const Mesh& mesh = scene.meshes[scene.objects[static_cast<size_t>(h.object)].mesh];
+    if (mesh.normals.empty()) return facing;
+    const Eigen::Vector3i& t = mesh.triangles[static_cast<size_t>(h.triangle)];
+    Eigen::Vector3f n = object_R[static_cast<size_t>(h.object)] *
+                        ((1.0f - h.u - h.v) * mesh.normals[static_cast<size_t>(t[0])] +
+                         h.u * mesh.normals[static_cast<size_t>(t[1])] + h.v * mesh.normals[static_cast<size_t>(t[2])]);
+    if (n.dot(facing) < 0) n = -n;
+    const float ndv = n.dot(dir);
+    if (ndv > -0.02f) n -= (ndv + 0.02f) * dir;
+    const float len = n.norm();
+    return len > 1e-6f ? Eigen::Vector3f(n / len) : facing;
   }
   /// Object index of an Embree hit (instance id, geometry id); -1 when unknown.
   int objectOf(unsigned inst, unsigned geom) const {

@@ -39,6 +39,15 @@ void ScenarioConfig::read(ConfigReader& section) {
   section.get("building_density", building_density, 0.0, 4.0);
   section.get("image_width", image_width, 16, 8192);
   section.get("image_height", image_height, 16, 8192);
+  section.get("max_grade", max_grade, 0.0, 0.15);
+  section.get("grade_wavelength", grade_wavelength, 50.0, 5000.0);
+  section.get("camber", camber, 0.0, 0.08);
+  section.get("road_roughness", road_roughness, 0.0, 0.05);
+  section.get("terrain_relief", terrain_relief, 0.0, 0.5);
+  section.get("kerb_height", kerb_height, 0.0, 0.3);
+  section.get("clutter_density", clutter_density, 0.0, 4.0);
+  sky.read(section.section("sky"));
+  camera_effects.read(section.section("camera_effects"));
 }
 
 uint32_t WorldContext::addMesh(Mesh mesh) {
@@ -58,10 +67,7 @@ void WorldContext::addStatic(uint32_t mesh, uint16_t cls, const SE3& pose, uint1
 }
 
 SE3 WorldContext::lanePose(int road, double s, double lateral, bool forward) const {
-  const PathPoint p = roads[static_cast<size_t>(road)].path.at(s);
-  const Eigen::Vector2d xy = p.offset(lateral);
-  const double yaw = p.heading + (forward ? 0.0 : M_PI);
-  return SE3(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(xy.x(), xy.y(), 0.0));
+  return surface.vehiclePose(roads[static_cast<size_t>(road)], s, lateral, forward);
 }
 
 double WorldContext::sAt(const LaneMotion& m, double t) const {
@@ -78,55 +84,80 @@ void addMaterials(WorldContext& w) {
     w.scene.materials.push_back(std::move(m));
     return static_cast<uint16_t>(w.scene.materials.size() - 1);
   };
-  auto mat = [](const char* name, Eigen::Vector3f albedo, Texture tex, float scale, float contrast, float lidar) {
-    Material m;
-    m.name = name;
-    m.albedo = albedo;
-    m.texture = tex;
-    m.texture_scale = scale;
-    m.texture_contrast = contrast;
-    m.lidar_reflectivity = lidar;
-    return m;
-  };
-  Material asphalt = mat("asphalt", {0.09f, 0.09f, 0.10f}, Texture::kAsphalt, 1.0f, 0.45f, 0.12f);
+  // LiDAR reflectivities are KITTI-like remissions (road ~0.3 after the incidence and range
+  // terms of lidar_scan.cpp, markings brighter), not albedos.
+  Material asphalt = makeMaterial("asphalt", {0.11f, 0.11f, 0.115f}, Texture::kAsphalt, 1.0f, 0.45f, 0.42f);
   asphalt.is_road = true;
   w.mat.asphalt = add(asphalt);
-  Material marking = mat("lane_marking", {0.75f, 0.75f, 0.72f}, Texture::kNoise, 0.5f, 0.15f, 0.75f);
+  Material marking = makeMaterial("lane_marking", {0.75f, 0.75f, 0.72f}, Texture::kMarking, 0.5f, 0.15f, 0.90f);
   marking.is_road = true;
   w.mat.marking = add(marking);
-  w.mat.sidewalk = add(mat("sidewalk", {0.42f, 0.40f, 0.37f}, Texture::kConcrete, 1.0f, 0.35f, 0.30f));
-  w.mat.kerb = add(mat("kerb", {0.55f, 0.55f, 0.53f}, Texture::kNoise, 0.3f, 0.2f, 0.35f));
-  w.mat.terrain = add(mat("grass", {0.16f, 0.24f, 0.08f}, Texture::kFoliage, 1.0f, 0.35f, 0.40f));
-  w.mat.roof = add(mat("roof", {0.25f, 0.18f, 0.16f}, Texture::kNoise, 1.0f, 0.3f, 0.25f));
-  w.mat.bark = add(mat("bark", {0.22f, 0.15f, 0.09f}, Texture::kBark, 1.0f, 0.5f, 0.25f));
-  w.mat.foliage = add(mat("foliage", {0.10f, 0.22f, 0.06f}, Texture::kFoliage, 1.0f, 0.5f, 0.45f));
-  Material pole = mat("pole", {0.35f, 0.36f, 0.38f}, Texture::kNoise, 0.5f, 0.1f, 0.55f);
+  w.mat.sidewalk = add(makeMaterial("sidewalk", {0.42f, 0.40f, 0.37f}, Texture::kConcrete, 1.0f, 0.35f, 0.45f));
+  w.mat.kerb = add(makeMaterial("kerb", {0.55f, 0.55f, 0.53f}, Texture::kNoise, 0.3f, 0.2f, 0.45f));
+  Material grass = makeMaterial("grass", {0.16f, 0.24f, 0.08f}, Texture::kGrass, 1.0f, 0.35f, 0.50f);
+  grass.lidar_penetration = 0.05f;  // returns from the blades, not the soil
+  w.mat.terrain = add(grass);
+  w.mat.roof = add(makeMaterial("roof", {0.25f, 0.18f, 0.16f}, Texture::kNoise, 1.0f, 0.3f, 0.25f));
+  w.mat.bark = add(makeMaterial("bark", {0.22f, 0.15f, 0.09f}, Texture::kBark, 1.0f, 0.5f, 0.25f));
+  Material foliage = makeMaterial("foliage", {0.10f, 0.22f, 0.06f}, Texture::kFoliage, 1.0f, 0.5f, 0.45f);
+  foliage.lidar_penetration = 0.08f;  // leaves in depth
+  w.mat.foliage = add(foliage);
+  Material pole = makeMaterial("pole", {0.35f, 0.36f, 0.38f}, Texture::kNoise, 0.5f, 0.1f, 0.55f);
   pole.specular = 0.2f;
   w.mat.pole = add(pole);
-  w.mat.barrier = add(mat("concrete_barrier", {0.55f, 0.54f, 0.50f}, Texture::kNoise, 0.5f, 0.25f, 0.35f));
-  Material rail = mat("guard_rail", {0.60f, 0.62f, 0.64f}, Texture::kNone, 1.0f, 0.0f, 0.65f);
+  w.mat.barrier = add(makeMaterial("concrete_barrier", {0.55f, 0.54f, 0.50f}, Texture::kNoise, 0.5f, 0.25f, 0.35f));
+  Material rail = makeMaterial("guard_rail", {0.60f, 0.62f, 0.64f}, Texture::kNone, 1.0f, 0.0f, 0.65f);
   rail.specular = 0.4f;
   w.mat.rail = add(rail);
   const Eigen::Vector3f facade_colours[] = {
       {0.45f, 0.20f, 0.13f}, {0.62f, 0.55f, 0.42f}, {0.50f, 0.50f, 0.48f}, {0.70f, 0.62f, 0.50f}, {0.35f, 0.28f, 0.24f}};
   int k = 0;
   for (const auto& c : facade_colours) {
-    Material f = mat("facade", c, Texture::kFacade, 1.0f + 0.1f * static_cast<float>(k), 0.35f, 0.35f);
+    Material f = makeMaterial("facade", c, Texture::kFacade, 1.0f + 0.1f * static_cast<float>(k), 0.35f, 0.35f);
     f.name = "facade_" + std::to_string(k++);
     w.mat.facades.push_back(add(f));
   }
-  Material paint = mat("car_paint", {0.5f, 0.5f, 0.5f}, Texture::kNone, 1.0f, 0.0f, 0.45f);
+  // Cars (car_models.hpp): clear-coated paint (solid, and metallic with a tinted broad lobe),
+  // dark glass that reflects the sky, lamps behind clear covers, black plastic trim.
+  Material paint = makeMaterial("car_paint", {0.5f, 0.5f, 0.5f}, Texture::kNone, 1.0f, 0.0f, 0.45f);
   paint.tintable = true;
-  paint.specular = 0.5f;
-  paint.shininess = 60.0f;
+  paint.specular = 0.15f;
+  paint.shininess = 40.0f;
+  paint.clearcoat = 1.0f;
   w.mat.car.paint = add(paint);
-  Material glass = mat("car_glass", {0.06f, 0.07f, 0.09f}, Texture::kGlass, 1.0f, 0.0f, 0.06f);
-  glass.specular = 0.8f;
-  glass.shininess = 120.0f;
+  Material metallic = paint;
+  metallic.name = "car_paint_metallic";
+  metallic.specular = 0.35f;
+  metallic.shininess = 18.0f;
+  metallic.metallic = 0.85f;
+  w.mat.car_paint_metallic = add(metallic);
+  Material glass = makeMaterial("car_glass", {0.035f, 0.04f, 0.045f}, Texture::kNone, 1.0f, 0.0f, 0.06f);
+  glass.clearcoat = 1.0f;
+  glass.specular = 0.8f;  // a sun glint only (and the LiDAR's specular loss on glass)
+  glass.shininess = 800.0f;
   w.mat.car.glass = add(glass);
-  w.mat.car.tyre = add(mat("tyre", {0.03f, 0.03f, 0.03f}, Texture::kNone, 1.0f, 0.0f, 0.05f));
-  w.mat.car.lights = add(mat("car_lights", {0.65f, 0.62f, 0.55f}, Texture::kNone, 1.0f, 0.0f, 0.70f));
-  w.mat.car.trim = add(mat("car_trim", {0.08f, 0.08f, 0.08f}, Texture::kNone, 1.0f, 0.0f, 0.20f));
+  w.mat.car.tyre = add(makeMaterial("tyre", {0.03f, 0.03f, 0.03f}, Texture::kNone, 1.0f, 0.0f, 0.05f));
+  Material rim = makeMaterial("car_rim", {0.32f, 0.33f, 0.34f}, Texture::kNone, 1.0f, 0.0f, 0.60f);
+  rim.specular = 0.3f;
+  rim.shininess = 30.0f;
+  rim.metallic = 1.0f;
+  w.mat.car.rim = add(rim);
+  Material headlight = makeMaterial("car_headlight", {0.60f, 0.60f, 0.58f}, Texture::kNone, 1.0f, 0.0f, 0.70f);
+  headlight.clearcoat = 1.0f;
+  w.mat.car.headlight = add(headlight);
+  Material taillight = makeMaterial("car_taillight", {0.45f, 0.03f, 0.03f}, Texture::kNone, 1.0f, 0.0f, 0.70f);
+  taillight.clearcoat = 1.0f;
+  w.mat.car.taillight = add(taillight);
+  Material trim = makeMaterial("car_trim", {0.05f, 0.05f, 0.055f}, Texture::kNone, 1.0f, 0.0f, 0.20f);
+  trim.specular = 0.08f;
+  trim.shininess = 20.0f;
+  w.mat.car.trim = add(trim);
+  w.mat.car.plate = add(makeMaterial("car_plate", {0.60f, 0.60f, 0.56f}, Texture::kNone, 1.0f, 0.0f, 0.90f));  // retroreflective
+  Material cargo = makeMaterial("truck_cargo_box", {0.62f, 0.62f, 0.60f}, Texture::kNone, 1.0f, 0.0f, 0.50f);
+  cargo.specular = 0.1f;
+  cargo.shininess = 30.0f;
+  cargo.clearcoat = 0.3f;
+  w.mat.car.cargo = add(cargo);
 }
 
 void buildRoads(WorldContext& w) {
@@ -227,14 +258,16 @@ Scene generateScene(const ScenarioConfig& config) {
   w.cruise = config.ego_speed > 0 ? config.ego_speed : (highway ? 22.0 : jam ? 5.0 : 10.0);
   w.moving_target = config.moving >= 0 ? config.moving : (highway ? 18 : jam ? 30 : 14);
   w.parked_target = config.parked >= 0 ? config.parked : (highway ? 0 : jam ? 12 : 40);
-  Rng sun_rng(config.seed ^ 0x5u);
-  scene.sun.elevation_deg = sun_rng.uniform(35, 60);
-  scene.sun.azimuth_deg = sun_rng.uniform(0, 360);
+  scene.sun = sampleDaylight(config.sky, config.seed);
+  scene.camera_effects = sampleCameraEffects(config.camera_effects, config.seed);
 
   addMaterials(w);
+  addStreetMaterials(w);
   buildRoads(w);
   findCrossings(w);
+  buildSurface(w);
   buildRoadGeometry(w);
+  buildTerrain(w);
   buildDressing(w);
   buildTraffic(w);
   return scene;

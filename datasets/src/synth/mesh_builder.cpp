@@ -138,43 +138,4 @@ void finalizeBounds(Mesh& mesh) {
   mesh.half_extent = 0.5f * (hi - lo);
 }
 
-Mesh makeCarModel(int variant, const CarMaterials& m) {
-  struct Dims {
-    const char* name;
-    float length, width, body_top, roof, hood, trunk, cabin_front, cabin_back;
-  };
-  // cabin_front/back: x of the windscreen base and the rear window base; hood/trunk: the
-  // roof's x extent is pulled in from them.
-  static const Dims dims[kCarModelCount] = {
-      {"sedan", 4.6f, 1.80f, 0.95f, 1.45f, 0.35f, 0.30f, 0.95f, -1.30f},
-      {"hatchback", 4.0f, 1.75f, 0.95f, 1.50f, 0.30f, 0.15f, 0.80f, -1.85f},
-      {"suv", 4.8f, 1.95f, 1.10f, 1.80f, 0.35f, 0.10f, 1.20f, -2.20f},
-  };
-  const Dims& d = dims[variant % kCarModelCount];
-  Mesh mesh;
-  mesh.name = d.name;
-  MeshBuilder b(mesh);
-  const float hl = 0.5f * d.length, hw = 0.5f * d.width, clear = 0.28f;
-  // Lower body.
-  b.hexahedron({Eigen::Vector3f(-hl, -hw, clear), {hl, -hw, clear}, {hl, hw, clear}, {-hl, hw, clear},
-                {-hl + 0.05f, -hw, d.body_top}, {hl - 0.1f, -hw, d.body_top - 0.1f}, {hl - 0.1f, hw, d.body_top - 0.1f},
-                {-hl + 0.05f, hw, d.body_top}},
-               {m.trim, m.paint, m.paint, m.lights, m.paint, m.lights});
-  // Cabin: windscreen and rear window slanted, side windows glass, roof paint.
-  const float cw = hw - 0.1f;
-  const float xf = d.cabin_front, xb = d.cabin_back;
-  const float rf = xf - (d.roof - d.body_top) * 1.3f, rb = xb + (d.roof - d.body_top) * 0.6f;
-  b.hexahedron({Eigen::Vector3f(xb, -hw + 0.02f, d.body_top), {xf, -hw + 0.02f, d.body_top - 0.05f},
-                {xf, hw - 0.02f, d.body_top - 0.05f}, {xb, hw - 0.02f, d.body_top}, {rb, -cw, d.roof}, {rf, -cw, d.roof},
-                {rf, cw, d.roof}, {rb, cw, d.roof}},
-               {m.paint, m.paint, m.glass, m.glass, m.glass, m.glass});
-  // Wheels.
-  const float r = 0.33f, wx = hl - 0.85f;
-  for (float sx : {-1.0f, 1.0f})
-    for (float sy : {-1.0f, 1.0f})
-      b.cylinder({sx * wx, sy * (hw - 0.02f) - sy * 0.22f, r}, {0, sy * 0.24f, 0}, r, 10, m.tyre);
-  finalizeBounds(mesh);
-  return mesh;
-}
-
 }  // namespace riw::synth

@@ -1,6 +1,6 @@
 #pragma once
-// Small triangle-mesh construction helpers: boxes, prisms, cylinders, blobs, road ribbons,
-// and the shared car models.
+// Small triangle-mesh construction helpers: boxes, prisms, cylinders, blobs, road ribbons
+// (the car models are in car_models.hpp).
 #include <riw/datasets/synth/scene.hpp>
 
 #include <Eigen/Core>
@@ -41,14 +41,5 @@ class MeshBuilder {
 
 /// Sets Mesh::center / half_extent from the vertices.
 void finalizeBounds(Mesh& mesh);
-
-/// Materials the car models use.
-struct CarMaterials {
-  uint16_t paint, glass, tyre, lights, trim;
-};
-/// Car model `variant` (0 sedan, 1 hatchback, 2 SUV/van), object frame x forward, y left,
-/// z up, origin on the ground under the centre.
-Mesh makeCarModel(int variant, const CarMaterials& m);
-constexpr int kCarModelCount = 3;
 
 }  // namespace riw::synth

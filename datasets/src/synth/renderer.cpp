@@ -49,6 +49,9 @@ SceneRenderer::Impl::Impl(const Scene& s) : scene(s) {
   rtcSetDeviceErrorFunction(device, embreeError, nullptr);
   for (const Mesh& m : scene.meshes) {
     if (m.triangle_material.size() != m.triangles.size()) throw Error("synth: mesh '" + m.name + "' lacks materials");
+    if (!m.normals.empty() && m.normals.size() != m.vertices.size())
+      throw Error("synth: mesh '" + m.name + "' has " + std::to_string(m.normals.size()) + " vertex normals for " +
+                  std::to_string(m.vertices.size()) + " vertices");
     std::vector<Eigen::Vector3f> n(m.triangles.size());
     for (size_t i = 0; i < m.triangles.size(); ++i) {
       const auto& tri = m.triangles[i];
@@ -166,6 +169,8 @@ RayHit SceneRenderer::Impl::intersect(const Eigen::Vector3f& org, const Eigen::V
   out.t = rh.ray.tfar;
   out.object = object;
   out.triangle = static_cast<int>(rh.hit.primID);
+  out.u = rh.hit.u;
+  out.v = rh.hit.v;
   return out;
 }
 
@@ -223,6 +228,8 @@ void SceneRenderer::Impl::intersect16(const Eigen::Vector3f& org, const Eigen::V
     out[k].t = rh.ray.tfar[k];
     out[k].object = object;
     out[k].triangle = static_cast<int>(rh.hit.primID[k]);
+    out[k].u = rh.hit.u[k];
+    out[k].v = rh.hit.v[k];
   }
 }
 

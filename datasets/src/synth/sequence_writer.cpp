@@ -55,7 +55,26 @@ std::string sceneJson(const Scene& s) {
   j["frames"] = s.frames;
   j["frame_rate"] = s.frame_rate;
   j["image_size"] = {s.image_width, s.image_height};
-  j["sun"] = {{"elevation_deg", s.sun.elevation_deg}, {"azimuth_deg", s.sun.azimuth_deg}};
+  const auto rgb = [](const Eigen::Vector3f& c) { return nlohmann::json::array({c.x(), c.y(), c.z()}); };
+  j["sun"] = {{"elevation_deg", s.sun.elevation_deg}, {"azimuth_deg", s.sun.azimuth_deg},
+              {"turbidity", s.sun.turbidity},         {"cloud_cover", s.sun.cloud_cover},
+              {"sun_colour", rgb(s.sun.sun_color)},   {"ambient", rgb(s.sun.ambient)},
+              {"sky_zenith", rgb(s.sun.sky_zenith)},  {"sky_horizon", rgb(s.sun.sky_horizon)},
+              {"exposure", s.sun.exposure}};
+  const CameraEffects& fx = s.camera_effects;
+  j["camera_effects"] = {{"enabled", fx.enabled},
+                         {"exposure", fx.exposure},
+                         {"white_balance", rgb(fx.white_balance)},
+                         {"vignetting_corner", fx.vignetting_corner},
+                         {"blur_sigma", fx.blur_sigma},
+                         {"shake_max", fx.shake_max},
+                         {"shot_noise", fx.shot_noise},
+                         {"read_noise", fx.read_noise},
+                         {"saturation", fx.saturation},
+                         {"gamma", fx.gamma},
+                         {"contrast", fx.contrast},
+                         {"chroma_blur_sigma", fx.chroma_blur_sigma},
+                         {"exposure_drift_ev", fx.exposure_drift_ev}};
   j["T_vehicle_velo"] = s.T_vehicle_velo.toKitti();
   j["trajectory_columns"] = {"t", "x", "y", "z", "yaw", "speed"};
   j["pose_columns"] = {"x", "y", "z", "yaw"};
@@ -91,9 +110,14 @@ FrameOutputs renderFrame(SceneRenderer& renderer, size_t frame, const SequenceOp
   const Scene& s = renderer.scene();
   if (options.write_lidar) out.scan = renderer.scanLidar(frame, options.lidar);
   if (options.write_images) {
-    Lighting light = options.lighting_from_scene ? Lighting::fromSun(s.sun.elevation_deg, s.sun.azimuth_deg) : options.lighting;
+    Lighting light = options.lighting_from_scene ? Lighting::fromDaylight(s.sun) : options.lighting;
     light.shadows = light.shadows && options.shadows;
-    out.camera = renderer.renderCamera(frame, light, options.camera);
+    CameraRenderOptions camera = options.camera;
+    camera.make_bgr = !s.camera_effects.enabled;  // else developed below
+    out.camera = renderer.renderCamera(frame, light, camera);
+    if (s.camera_effects.enabled)  // the camera, last stage of the image (weather: synth_weather.cpp)
+      out.camera.bgr = cameraImage(out.camera.linear_rgb, s.camera_effects, frame,
+                                   hash3(options.camera.noise_seed, 0xCA3E7Aull, frame), options.camera.noise);
   }
   return out;
 }

@@ -173,12 +173,38 @@ std::vector<EgoCrossing> egoCrossings(const WorldContext& w) {
   return out;
 }
 
+/// Car models per body type and paint finish (distinct proportions each).
+constexpr int kCarShapesPerFinish = 3;
+
+/// WorldContext::car_meshes index of (body type, finish, shape).
+size_t carMeshIndex(CarBody body, bool metallic, int shape) {
+  return (static_cast<size_t>(body) * 2 + (metallic ? 1 : 0)) * kCarShapesPerFinish + static_cast<size_t>(shape);
+}
+
+/// The shared car models: every body type in both paint finishes (car_models.hpp).
+void buildCarModels(WorldContext& w) {
+  for (int b = 0; b < kCarModelCount; ++b)
+    for (int finish = 0; finish < 2; ++finish) {
+      CarMaterials m = w.mat.car;
+      if (finish == 1) m.paint = w.mat.car_paint_metallic;
+      for (int k = 0; k < kCarShapesPerFinish; ++k) {
+        const int variant = finish * kCarShapesPerFinish + k;  // also alternates the van / truck styles
+        const uint64_t seed = hash3(w.config.seed, 0xCA7ull, static_cast<uint64_t>(b * 16 + variant));
+        w.car_meshes.push_back(w.addMesh(makeCarModel(static_cast<CarBody>(b), variant, seed, m)));
+      }
+    }
+}
+
 SceneObject makeCar(WorldContext& w, uint16_t cls, const std::string& role) {
   SceneObject o;
   o.instance_id = w.next_instance++;
   o.semantic_class = cls;
-  o.mesh = w.car_meshes[static_cast<size_t>(w.rng.uniformInt(0, static_cast<int>(w.car_meshes.size()) - 1))];
-  o.tint = w.car_colours[static_cast<size_t>(w.rng.uniformInt(0, static_cast<int>(w.car_colours.size()) - 1))];
+  // Two draws of the scene's sequence, as many as before: the model, then the paint.
+  const uint64_t model_seed = w.rng.next(), paint_seed = w.rng.next();
+  const CarPaint paint = sampleCarPaint(paint_seed);
+  const int shape = static_cast<int>(hashCombine(model_seed, 0x5A4Eull) % kCarShapesPerFinish);
+  o.mesh = w.car_meshes[carMeshIndex(sampleCarBody(model_seed), paint.metallic, shape)];
+  o.tint = paint.albedo;
   o.role = role;
   return o;
 }
@@ -186,11 +212,8 @@ SceneObject makeCar(WorldContext& w, uint16_t cls, const std::string& role) {
 }  // namespace
 
 void buildTraffic(WorldContext& w) {
-  // Shared car models and paint colours (parked and moving cars draw from the same sets).
-  for (int v = 0; v < kCarModelCount; ++v) w.car_meshes.push_back(w.addMesh(makeCarModel(v, w.mat.car)));
-  w.car_colours = {{0.70f, 0.70f, 0.72f}, {0.05f, 0.05f, 0.06f}, {0.55f, 0.05f, 0.04f}, {0.06f, 0.12f, 0.40f},
-                   {0.80f, 0.80f, 0.78f}, {0.30f, 0.32f, 0.34f}, {0.10f, 0.30f, 0.12f}, {0.75f, 0.55f, 0.10f},
-                   {0.45f, 0.45f, 0.47f}, {0.35f, 0.10f, 0.25f}};
+  // Shared car models; parked and moving cars draw models and paints from the same distributions.
+  buildCarModels(w);
   // Time grid: 30 s of margin on both sides (followers look into the ego's past and future).
   const double T = static_cast<double>(w.config.frames - 1) / w.config.frame_rate;
   const double margin = 30.0;

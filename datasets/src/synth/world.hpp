@@ -5,17 +5,28 @@
 #include <unordered_set>
 #include <vector>
 
+#include <riw/datasets/synth/car_models.hpp>
+
 #include "mesh_builder.hpp"
 #include "random.hpp"
 #include "road_path.hpp"
+#include "road_surface.hpp"
 
 namespace riw::synth {
+
+/// Street furniture and vegetation materials (addStreetMaterials, street_furniture.cpp).
+struct StreetMaterials {
+  uint16_t galvanised, dark_metal, hydrant_red, bin_green, bin_grey, sign_face, sign_back, brick_wall, concrete_wall,
+      hedge, bush, delineator;
+};
 
 /// Indices into Scene::materials.
 struct MaterialIds {
   uint16_t asphalt, marking, sidewalk, kerb, terrain, roof, bark, foliage, pole, barrier, rail;
   std::vector<uint16_t> facades;
-  CarMaterials car;
+  CarMaterials car;               // car.paint is the solid paint
+  uint16_t car_paint_metallic;    // the metallic paint (car models are built in both)
+  StreetMaterials street;
 };
 
 /// Sparse 1 m occupancy grid used to keep buildings, trees and poles off roads and each other.
@@ -45,15 +56,30 @@ struct LaneMotion {
   std::vector<double> s;   // arc length at WorldContext::times
 };
 
+/// A material by its look: albedo, procedural texture (scale, contrast), LiDAR remission and
+/// specular share (scene.hpp's Material).
+inline Material makeMaterial(const char* name, Eigen::Vector3f albedo, Texture texture, float scale, float contrast,
+                             float lidar_reflectivity, float specular = 0.0f) {
+  Material m;
+  m.name = name;
+  m.albedo = albedo;
+  m.texture = texture;
+  m.texture_scale = scale;
+  m.texture_contrast = contrast;
+  m.lidar_reflectivity = lidar_reflectivity;
+  m.specular = specular;
+  return m;
+}
+
 struct WorldContext {
   ScenarioConfig config;
   Scene& scene;
   Rng rng;
   MaterialIds mat;
   std::vector<Road> roads;
+  RoadSurface surface;               // ground heights (slopes, camber, relief); set before layout
   OccupancyGrid grid;
-  std::vector<uint32_t> car_meshes;  // Scene::meshes indices of the car models
-  std::vector<Eigen::Vector3f> car_colours;
+  std::vector<uint32_t> car_meshes;  // Scene::meshes indices of the car models (traffic.cpp)
   uint16_t next_instance = 1;
   std::vector<double> times;         // common sampling times of all trajectories (s)
   double dt = 0.05;
@@ -66,16 +92,24 @@ struct WorldContext {
   uint32_t addMesh(Mesh mesh);
   void addStatic(uint32_t mesh, uint16_t cls, const SE3& pose = SE3(), uint16_t instance = 0,
                  const std::string& role = "static");
-  /// Pose of a car at arc length s on a lane.
+  /// Pose of a car at arc length s on a lane, standing on the road surface (height, pitch and
+  /// roll from the slope and camber under its wheels).
   SE3 lanePose(int road, double s, double lateral, bool forward) const;
   /// Arc length of a motion at time t (linear interpolation on `times`).
   double sAt(const LaneMotion& m, double t) const;
 };
 
 void addMaterials(WorldContext& w);
+void addStreetMaterials(WorldContext& w); // street furniture, hedges, more facades
 void buildRoads(WorldContext& w);        // road network for the scenario (fills w.roads)
-void buildRoadGeometry(WorldContext& w); // asphalt, markings, sidewalks, barriers, terrain
-void buildDressing(WorldContext& w);     // buildings, trees, poles
+void buildSurface(WorldContext& w);      // the elevation field and cross-section (w.surface)
+void buildRoadGeometry(WorldContext& w); // asphalt, markings, kerbs, sidewalks, barriers
+void buildTerrain(WorldContext& w);      // grass relief pressed down along the roads
+void buildDressing(WorldContext& w);     // buildings, trees, poles, then buildStreetFurniture
+/// Kerbside clutter (bins, bollards, signs, hydrants, bike racks), walls, fences, hedges and
+/// bushes along the roads; `taken` lists per road and side the arc lengths already used by
+/// trees and lamp posts (index 2 * road + (side > 0)).
+void buildStreetFurniture(WorldContext& w, const std::vector<std::vector<double>>& taken);
 void buildTraffic(WorldContext& w);      // ego, moving and parked cars
 
 }  // namespace riw::synth

@@ -1,5 +1,6 @@
 #include <riw/datasets/weather/synth_weather.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "weather_rng.hpp"
@@ -10,6 +11,7 @@ namespace {
 Eigen::Vector3f toVec(const Rgb& c) {
   return Eigen::Vector3f(static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]));
 }
+Rgb toRgb(const Eigen::Vector3f& c) { return {c.x(), c.y(), c.z()}; }
 
 uint64_t variantSeed(uint64_t scene_seed, size_t frame, Weather w) {
   return detail::splitmix64(detail::splitmix64(scene_seed ^ 0x3EA7ull) + frame * 0x100ull + static_cast<uint64_t>(w));
@@ -29,9 +31,15 @@ synth::Lighting toSynthLighting(const LightingPreset& p) {
 }
 
 LightingPreset clearPreset(const synth::Scene& scene) {
-  LightingPreset p;  // the renderer's default colours, the scene's sun
-  p.sun_elevation_deg = scene.sun.elevation_deg;
-  p.sun_azimuth_deg = scene.sun.azimuth_deg;
+  LightingPreset p;  // the scene's daylight (its clouds and haze only shape the sky)
+  const synth::SunDefaults& d = scene.sun;
+  p.sun_elevation_deg = d.elevation_deg;
+  p.sun_azimuth_deg = d.azimuth_deg;
+  p.sun_colour = toRgb(d.sun_color);
+  p.ambient = toRgb(d.ambient);
+  p.sky_zenith = toRgb(d.sky_zenith);
+  p.sky_horizon = toRgb(d.sky_horizon);
+  p.exposure = d.exposure;
   return p;
 }
 
@@ -77,15 +85,26 @@ cv::Mat renderWeatherVariant(synth::SceneRenderer& renderer, size_t frame, Weath
     if (config.rerender) {
       synth::CameraRenderOptions relit = options;
       relit.compute_normals = false;  // geometry (range, normals, materials) comes from `clear`
-      in.linear_rgb = renderer.renderCamera(frame, toSynthLighting(preset), relit).linear_rgb;
+      relit.make_bgr = false;         // only the radiance is used
+      synth::Lighting light = toSynthLighting(preset);
+      if (weather == Weather::kSunset || weather == Weather::kMorning) {  // the scene's clouds, new sun
+        light.turbidity = static_cast<float>(scene.sun.turbidity);
+        light.cloud_cover = static_cast<float>(scene.sun.cloud_cover);
+        light.cloud_seed = scene.sun.cloud_seed;
+      }
+      in.linear_rgb = renderer.renderCamera(frame, light, relit).linear_rgb;
     } else {
-      in.linear_rgb = relightApproximate(in, clearPreset(scene), preset);
+      // The clear render's radiance includes its metering exposure: take it out (in a new
+      // image: in.linear_rgb shares the clear render's pixels).
+      cv::Mat relit = relightApproximate(in, clearPreset(scene), preset);
+      if (clear.exposure != 1.0f) relit *= 1.0 / std::max(clear.exposure, 1e-6f);
+      in.linear_rgb = relit;
     }
     exposure = preset.exposure;
   }
   cv::Mat out = applyWeather(weather, in, config, seed);
   if (exposure != 1.0) out *= exposure;
-  return synth::toSensorImage(out, options.noise, seed);
+  return synth::cameraImage(out, scene.camera_effects, frame, seed, options.noise);
 }
 
 void degradeLidarScan(synth::LidarScan& scan, Weather weather, const LidarWeatherConfig& config, uint64_t seed,

@@ -171,6 +171,18 @@ bool Trainer::run(const std::string& checkpoint_path, const std::function<bool()
   return true;
 }
 
+void Trainer::setSteps(int64_t steps) {
+  TrainConfig changed = train_;
+  changed.steps = steps;
+  const std::string why = "cannot change the run from " + std::to_string(train_.steps) + " to " +
+                          std::to_string(steps) + " steps at step " + std::to_string(step_);
+  if (steps < step_) throw Error(why + ": it is past that already");
+  for (int64_t s = 0; s < step_; ++s)
+    if (learningRate(changed, s) != learningRate(train_, s))
+      throw Error(why + ": step " + std::to_string(s) + " would have had another learning rate");
+  train_ = changed;
+}
+
 void Trainer::saveCheckpoint(const std::string& path) const {
   CheckpointContents c;
   c.net = model_->config();

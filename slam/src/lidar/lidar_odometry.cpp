@@ -190,6 +190,7 @@ struct LidarOdometry::Impl {
     r.solver_iterations = reg.solver_iterations;
     r.edge_matches = reg.edge_matches;
     r.plane_matches = reg.plane_matches;
+    r.inliers = reg.inliers;
     r.converged = reg.converged;
     if (reg.usable) {
       r.pose = reg.pose;

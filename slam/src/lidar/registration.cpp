@@ -1,3 +1,4 @@
+#include <riw/slam/lidar/analytic_costs.hpp>
 #include <riw/slam/lidar/cost_functors.hpp>
 #include <riw/slam/lidar/deskew.hpp>
 #include <riw/slam/lidar/registration.hpp>
@@ -157,7 +158,8 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
         plane_matches[i] = m;
       });
       const double associate_ms = round_watch.elapsedMs();
-      // Solve: one robustified residual per correspondence (Eqs. 2-3), LM on the manifold.
+      // Solve: one robustified residual per correspondence (Eqs. 2-3, analytic Jacobians), LM on
+      // the manifold.
       double block[kPoseBlockSize];
       poseToBlock(pose, block);
       ceres::Problem::Options problem_options;
@@ -170,15 +172,13 @@ RegistrationResult registerToMap(const FeatureSet& edges, const FeatureSet& plan
       int n_edges = 0, n_planes = 0;
       for (size_t i = 0; i < edge_matches.size(); ++i) {
         if (!edge_matches[i].ok) continue;
-        auto* cost = new ceres::AutoDiffCostFunction<PointToLineResidual, PointToLineResidual::kResiduals, kPoseBlockSize>(
-            new PointToLineResidual(edge_points[i], edge_matches[i].a, edge_matches[i].b));
+        auto* cost = new PointToLineCost(edge_points[i], edge_matches[i].a, edge_matches[i].b);
         problem.AddResidualBlock(cost, loss.get(), block);
         ++n_edges;
       }
       for (size_t i = 0; i < plane_matches.size(); ++i) {
         if (!plane_matches[i].ok) continue;
-        auto* cost = new ceres::AutoDiffCostFunction<PointToPlaneResidual, PointToPlaneResidual::kResiduals, kPoseBlockSize>(
-            new PointToPlaneResidual(plane_points[i], plane_matches[i].normal, plane_matches[i].offset));
+        auto* cost = new PointToPlaneCost(plane_points[i], plane_matches[i].normal, plane_matches[i].offset);
         problem.AddResidualBlock(cost, loss.get(), block);
         ++n_planes;
       }

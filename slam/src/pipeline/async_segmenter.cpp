@@ -2,10 +2,13 @@
 #include <riw/core/timing.hpp>
 #include <riw/slam/pipeline/async_segmenter.hpp>
 
+#include <algorithm>
+#include <chrono>
+
 namespace riw::slam {
 
-AsyncSegmenter::AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter)
-    : segmenter_(std::move(segmenter)), name_(segmenter_ ? segmenter_->name() : "none") {
+AsyncSegmenter::AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only)
+    : segmenter_(std::move(segmenter)), name_(segmenter_ ? segmenter_->name() : "none"), latest_only_(latest_only) {
   if (!segmenter_) throw Error("AsyncSegmenter needs a segmenter");
   worker_ = std::thread([this] { workerLoop(); });
 }
@@ -45,6 +48,27 @@ SegmentationResult AsyncSegmenter::wait(size_t id) {
   return r;
 }
 
+std::optional<SegmentationResult> AsyncSegmenter::waitFor(size_t id, double timeout_ms) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const auto timeout = std::chrono::duration<double, std::milli>(std::max(0.0, timeout_ms));
+  if (!done_cv_.wait_for(lock, timeout, [&] { return done_.count(id) > 0; })) return std::nullopt;
+  SegmentationResult r = std::move(done_[id]);
+  done_.erase(id);
+  return r;
+}
+
+void AsyncSegmenter::cancel(size_t id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (done_.erase(id)) return;
+  const auto queued = std::find_if(queue_.begin(), queue_.end(), [&](const auto& r) { return r.keyframe_id == id; });
+  if (queued != queue_.end()) {
+    queue_.erase(queued);
+    --in_flight_;
+  } else if (running_ == id) {
+    cancelled_.insert(id);
+  }
+}
+
 size_t AsyncSegmenter::pending() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return in_flight_;
@@ -57,8 +81,20 @@ void AsyncSegmenter::workerLoop() {
       std::unique_lock<std::mutex> lock(mutex_);
       work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
       if (queue_.empty()) return;  // stopping and drained
+      bool skipped_any = false;
+      while (latest_only_ && queue_.size() > 1) {
+        SegmentationResult skipped;
+        skipped.keyframe_id = queue_.front().keyframe_id;
+        skipped.skipped = true;
+        done_[skipped.keyframe_id] = std::move(skipped);
+        queue_.pop_front();
+        --in_flight_;
+        skipped_any = true;
+      }
+      if (skipped_any) done_cv_.notify_all();
       req = std::move(queue_.front());
       queue_.pop_front();
+      running_ = req.keyframe_id;
     }
     SegmentationResult res;
     res.keyframe_id = req.keyframe_id;
@@ -75,7 +111,8 @@ void AsyncSegmenter::workerLoop() {
     res.elapsed_ms = watch.elapsedMs();
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      done_[res.keyframe_id] = std::move(res);
+      running_.reset();
+      if (cancelled_.erase(res.keyframe_id) == 0) done_[res.keyframe_id] = std::move(res);
       --in_flight_;
     }
     done_cv_.notify_all();

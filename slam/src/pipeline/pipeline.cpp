@@ -1,13 +1,18 @@
 #include <riw/core/error.hpp>
 #include <riw/slam/pipeline/async_segmenter.hpp>
 #include <riw/slam/pipeline/background_worker.hpp>
+#include <riw/slam/pipeline/motion_bootstrap.hpp>
 #include <riw/slam/lidar/preprocess.hpp>
 #include <riw/slam/map/transform_cloud.hpp>
 #include <riw/slam/pipeline/pipeline.hpp>
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <deque>
 #include <limits>
 #include <map>
@@ -24,6 +29,16 @@ PipelineMode parsePipelineMode(const std::string& name) {
 
 std::string pipelineModeName(PipelineMode mode) { return mode == PipelineMode::kLidar ? "lidar" : "visual-lidar"; }
 
+SegmentationPolicy parseSegmentationPolicy(const std::string& name) {
+  if (name == "wait") return SegmentationPolicy::kWait;
+  if (name == "async") return SegmentationPolicy::kAsync;
+  throw Error("unknown segmentation_policy '" + name + "' (known: wait, async)");
+}
+
+std::string segmentationPolicyName(SegmentationPolicy policy) {
+  return policy == SegmentationPolicy::kWait ? "wait" : "async";
+}
+
 PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   PipelineConfig c;
   std::string mode = pipelineModeName(c.mode);
@@ -33,7 +48,13 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   root.get("fusion_min_distance", c.fusion_min_distance, 0.0, 1000.0);
   root.get("visibility_min_distance", c.visibility_min_distance, 0.0, 1000.0);
   root.get("window_refinement", c.window_refinement);
+  std::string policy = segmentationPolicyName(c.segmentation_policy);
+  root.get("segmentation_policy", policy);
+  c.segmentation_policy = parseSegmentationPolicy(policy);
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
+  root.get("max_mask_wait_ms", c.max_mask_wait_ms, 0.0, 1e6);
+  root.get("max_mask_lag", c.max_mask_lag, 0, 1000);
+  root.get("fusion_niceness", c.fusion_niceness, 0, 19);
   root.get("deterministic_masks", c.deterministic_masks);
   root.get("oracle_full_scan", c.oracle_full_scan);
   root.get("hypothesis_disagreement_m", c.hypothesis_disagreement_m, 0.0, 1000.0);
@@ -51,6 +72,16 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
 }
 
 namespace {
+/// Lowers the calling thread's scheduling priority by `increment` nice levels (on Linux nice
+/// values are per thread); best effort.
+void lowerThreadPriority(int increment) {
+  if (increment <= 0) return;
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  errno = 0;
+  const int current = getpriority(PRIO_PROCESS, tid);
+  if (errno == 0) setpriority(PRIO_PROCESS, tid, std::min(19, current + increment));
+}
+
 /// LiDAR registers only keyframes in visual-lidar mode: it can afford denser planar features.
 lidar::LidarOdometryConfig lidarConfigFor(const PipelineConfig& c) {
   lidar::LidarOdometryConfig l = c.lidar;
@@ -106,6 +137,9 @@ struct Pipeline::Impl {
     cv::Mat image, gt_mask;
     std::shared_ptr<PointCloud> scan;
     std::optional<size_t> tracker_id;  // set when the keyframe entered the tracker before its masks
+    bool tracked_before_masks = false;  // ... because the reference grew poor (kAsync), not as frame 0
+    bool masks_late = false;            // kAsync: refined without masks after max_mask_lag frames
+    bool tracking_failed = false;       // the keyframe's own tracking failed
     bool submitted = false;
     int waited = 0;
   };
@@ -128,10 +162,11 @@ struct Pipeline::Impl {
     if (config.mode == PipelineMode::kVisualLidar) dynamic.emplace(c.dynamic, k, size);
     if (seg) {
       oracle = seg->name() == "oracle";
-      if (seg->name() != "none") segmenter = std::make_unique<AsyncSegmenter>(std::move(seg));
+      if (seg->name() != "none") segmenter = std::make_unique<AsyncSegmenter>(std::move(seg), !waitsForMasks());
     }
     if (config.fuse_map) fusion = std::make_unique<MapFusion>(config.fusion);
     worker = std::make_unique<BackgroundWorker>();
+    worker->submit([niceness = config.fusion_niceness] { lowerThreadPriority(niceness); });
     if (config.mode == PipelineMode::kLidar && segmenter && !oracle)
       throw Error("segmenter '" + segmenter->segmenterName() + "' needs images: use --mode visual-lidar");
   }
@@ -146,12 +181,14 @@ struct Pipeline::Impl {
   /// Keyframes at least fusion_min_distance apart are fused (cleaned scan into the OctoMap, the
   /// raw scan's range image for the visibility check, the raw scan to the sink); of the others,
   /// one every visibility_min_distance only adds its range image.
-  void fuse(const PointCloud& cleaned, const SE3& T_world_velo, size_t frame, const PointCloud& raw) {
+  /// A keyframe without masks from a segmenter (kAsync: skipped or late) only adds its range image.
+  void fuse(const PointCloud& cleaned, const SE3& T_world_velo, size_t frame, const PointCloud& raw,
+            bool masked = true) {
     if (!fusion && !scan_sink) return;
     auto distance = [&](const std::optional<SE3>& last) {
       return last ? (last->translation() - T_world_velo.translation()).norm() : 1e300;
     };
-    const bool fuse_now = distance(last_fused) >= config.fusion_min_distance;
+    const bool fuse_now = masked && distance(last_fused) >= config.fusion_min_distance;
     const bool visibility_only =
         !fuse_now && fusion && std::min(distance(last_fused), distance(last_visibility)) >= config.visibility_min_distance;
     if (!fuse_now && !visibility_only) return;
@@ -207,13 +244,20 @@ struct Pipeline::Impl {
     KeyframeReport kr;
     kr.frame = p.frame;
     kr.frames_waited = p.waited;
+    kr.tracked_before_masks = p.tracked_before_masks;
+    kr.masks_late = p.masks_late;
     InstanceMasks masks;
     if (seg) {
       kr.segmentation_ms = seg->elapsed_ms;
-      if (!seg->error.empty()) kr.warning = "segmenter failed: " + seg->error + " (keyframe kept unmasked)";
-      else masks = seg->masks;
+      kr.segmentation_skipped = seg->skipped;
+      if (!seg->error.empty()) {
+        kr.warning = "segmenter failed: " + seg->error + " (keyframe kept unmasked)";
+      } else if (!seg->skipped) {
+        masks = seg->masks;
+        kr.segmented = true;
+      }
       std::lock_guard<std::mutex> lock(background_mutex);
-      background.add("segmentation", seg->elapsed_ms);
+      if (!seg->skipped) background.add("segmentation", seg->elapsed_ms);
     }
     kr.instances = masks.scores.size();
     PointCloud& scan = *p.scan;
@@ -244,8 +288,11 @@ struct Pipeline::Impl {
     reanchor(p.frame);
     keyframe_pose[p.frame] = T_world_velo;
     relation.erase(p.frame);
-    // Every frame since the keyframe now hangs off it: the tracker's recent poses move with it.
+    // Every frame since the keyframe now hangs off it: the tracker's recent poses move with it,
+    // and so do later keyframes that became references before their masks (kAsync).
     tracker->correctWorld(T_world_velo * guess.inverse());
+    for (const Pending& q : pending)
+      if (&q != &p && q.tracker_id) tracker->setKeyframePose(*q.tracker_id, poseOf(q.frame) * T_velo_cam2);
     if (kr.visual_guess_rejected || !trackedOk(p.frame)) {
       // The visual motion is not to be trusted here: restart the motion model from the LiDAR's.
       if (const std::optional<SE3> v = lidarVelocity()) {
@@ -271,7 +318,7 @@ struct Pipeline::Impl {
     splitByDynamic(scan, cleaned, removed_points);
     append(removed_world, transformCloud(removed_points, T_world_velo));
     if (observer) observer(p.frame, p.image, masks, filtered);
-    fuse(cleaned, T_world_velo, p.frame, scan);
+    fuse(cleaned, T_world_velo, p.frame, scan, !kr.segmentation_skipped && !kr.masks_late);
     keyframes.push_back(std::move(kr));
   }
 
@@ -334,9 +381,39 @@ struct Pipeline::Impl {
     p.submitted = true;
   }
 
-  /// Promotes pending keyframes, oldest first, whose masks are ready (or must be waited for).
-  void tryPromote(bool force) {
-    while (!pending.empty()) {
+  /// kWait, and deterministic masks, which are taken at a fixed lag whatever the segmenter's speed.
+  bool waitsForMasks() const {
+    return config.segmentation_policy == SegmentationPolicy::kWait || config.deterministic_masks;
+  }
+
+  /// kAsync: the waiting keyframe becomes the tracking reference now, unmasked, at its tracked pose
+  /// (as the first keyframe does); promote() re-selects its points once the masks are there.
+  void trackBeforeMasks(Pending& p) {
+    if (p.tracker_id) return;
+    ScopedStage s(timings, "keyframe_before_masks");
+    const visual::Keyframe& kf = tracker->addKeyframe(p.image, *p.scan, {}, poseOf(p.frame) * T_velo_cam2);
+    tracker_kf_frame[kf.id] = p.frame;
+    p.tracker_id = kf.id;
+    p.tracked_before_masks = true;
+  }
+
+  /// kWait: not while a keyframe waits for its masks. kAsync: also when the newest waiting one
+  /// already is the tracking reference (its masks are late: tracking must not fall behind).
+  bool mayInsertKeyframe() const {
+    if (pending.empty()) return true;
+    return !waitsForMasks() && pending.back().tracker_id.has_value();
+  }
+
+  /// How much a keyframe's masks are wanted: if ready (kWait: a keyframe max_segmentation_lag
+  /// frames old is needed), needed (tracking waits: kWait until they come, kAsync at most
+  /// max_mask_wait_ms), now (finish, no segmenter).
+  enum class MaskNeed { kIfReady, kNeeded, kNow };
+
+  /// Promotes pending keyframes, oldest first, whose masks are ready or, as `need` says, waited for;
+  /// one per call but for kNow: a backlog (skipped keyframes answer at once) is LiDAR-refined over
+  /// the next frames instead of stalling one.
+  void tryPromote(MaskNeed need) {
+    for (bool first = true; !pending.empty() && (first || need == MaskNeed::kNow); first = false) {
       Pending& p = pending.front();
       if (!segmenter) {
         promote(p, nullptr);
@@ -346,9 +423,20 @@ struct Pipeline::Impl {
       if (!p.submitted) return;
       std::optional<SegmentationResult> res;
       if (!config.deterministic_masks) res = segmenter->poll(p.frame);
-      if (!res && (force || p.waited >= config.max_segmentation_lag)) {
+      if (need == MaskNeed::kIfReady && waitsForMasks() && p.waited >= config.max_segmentation_lag)
+        need = MaskNeed::kNeeded;
+      if (!res && need != MaskNeed::kIfReady) {
         ScopedStage s(timings, "segmentation_wait");
-        res = segmenter->wait(p.frame);
+        if (need == MaskNeed::kNow || waitsForMasks()) res = segmenter->wait(p.frame);
+        else res = segmenter->waitFor(p.frame, config.max_mask_wait_ms);
+      }
+      if (!res && !waitsForMasks() && need != MaskNeed::kNow && p.waited >= config.max_mask_lag) {
+        // kAsync: LiDAR refinement (what keeps the trajectory right) must not wait for slow masks.
+        segmenter->cancel(p.frame);
+        p.masks_late = true;
+        promote(p, nullptr);
+        pending.pop_front();
+        continue;
       }
       if (!res) return;
       promote(p, &*res);
@@ -377,9 +465,20 @@ struct Pipeline::Impl {
     }
     // Frames are tracked against the last masked keyframe while the newest waits for its masks,
     // unless that keyframe was already a poor reference (seen less than a new keyframe needs):
-    // then tracking waits for the masks.
-    if (!pending.empty() && !frames.empty() && frames.back().visible_ratio < config.keyframes.min_visible_ratio)
-      tryPromote(true);
+    // then tracking waits for the masks (kAsync: max_mask_wait_ms at most, then the newest
+    // keyframe becomes the reference unmasked). Masks waited for in full (one segmentation at
+    // most): the first keyframe's, which seeds the LiDAR map and the first frames' tracking, and
+    // (kAsync) those of a keyframe tracking failed on, to be refined with its masks before this
+    // frame is tracked from a prediction that is probably wrong too (an unmasked or late
+    // reference is what fails in stop-and-go traffic).
+    const bool poor_reference =
+        !frames.empty() && frames.back().visible_ratio < config.keyframes.min_visible_ratio;
+    const bool must_wait = !pending.empty() && (keyframes.empty() ||
+                                                (!waitsForMasks() && pending.front().tracking_failed));
+    if (!pending.empty() && (poor_reference || must_wait)) {
+      tryPromote(must_wait ? MaskNeed::kNow : MaskNeed::kNeeded);
+      if (!waitsForMasks() && !pending.empty()) trackBeforeMasks(pending.back());
+    }
     visual::TrackingResult tr;
     SE3 T_world_cam;
     {
@@ -401,24 +500,30 @@ struct Pipeline::Impl {
     relation[f.index] = Relation{kf_frame, poseOf(kf_frame).inverse() * T_world_velo};
     // One keyframe waits for its masks at a time: frames go on tracking against the last masked
     // keyframe meanwhile (a keyframe is at most max_segmentation_lag frames old when it enters).
-    fr.keyframe = pending.empty() && selector.decide(tr).insert;
+    // kAsync: once it is tracked against unmasked, a second keyframe may wait behind it.
+    fr.keyframe = mayInsertKeyframe() && selector.decide(tr).insert;
     frames.push_back(fr);
-    tryPromote(false);
-    if (fr.keyframe) insertKeyframe(f, T_world_cam);
+    tryPromote(MaskNeed::kIfReady);
+    if (fr.keyframe) {
+      insertKeyframe(f, T_world_cam);
+      if (!pending.empty() && pending.back().frame == f.index) pending.back().tracking_failed = !tr.ok;
+    }
   }
 
   /// The second frame has no motion prior, and photometric alignment converges only within a
   /// fraction of a metre of the truth while a car moves up to ~3 m per frame (the tracker would
   /// then lock onto "no motion"). The LiDAR registers it to the first scan without a prior (LOAM's
-  /// coarse association gates, as lidar mode's second frame) and seeds the motion model.
+  /// coarse association gates, as lidar mode's second frame) from each forward start, the camera
+  /// picks the candidate (motion_bootstrap.hpp), and it seeds the motion model.
   void bootstrapMotion(const PipelineFrame& f) {
     ScopedStage s(timings, "motion_bootstrap");
-    lidar::LidarOdometry scan_to_scan(lidarConfigFor(config));
-    scan_to_scan.process(*first_scan);
-    const lidar::LidarFrameResult r = scan_to_scan.process(f.scan);
+    std::vector<BootstrapCandidate> candidates = lidarBootstrapCandidates(lidarConfigFor(config), *first_scan, f.scan);
     first_scan.reset();
-    if (!r.converged) return;  // tracking starts from "no motion", as without the bootstrap
-    tracker->setMotion(r.pose.inverse() * T_velo_cam2, T_velo_cam2);  // frame 0 is the world origin
+    for (BootstrapCandidate& c : candidates)
+      c.photometric_inlier_ratio = scorePhotometrically(*tracker, f.image, T_velo_cam2, c.T_velo0_velo1);
+    const std::optional<BootstrapCandidate> best = pickBootstrapCandidate(std::move(candidates));
+    if (!best) return;  // tracking starts from "no motion", as without the bootstrap
+    tracker->setMotion(best->T_velo0_velo1.inverse() * T_velo_cam2, T_velo_cam2);  // frame 0 is the world origin
   }
 
   /// A new keyframe waits in `pending` for its masks; mapping, fusion and its entry into the
@@ -438,7 +543,7 @@ struct Pipeline::Impl {
       p.tracker_id = kf.id;
     }
     pending.push_back(std::move(p));
-    if (!segmenter) tryPromote(true);
+    if (!segmenter) tryPromote(MaskNeed::kNow);
   }
 };
 
@@ -485,7 +590,7 @@ void Pipeline::finish() {
   if (s.finished) return;
   for (Impl::Pending& p : s.pending)
     if (s.segmenter && !p.submitted) s.submit(p, p.image);
-  s.tryPromote(true);
+  s.tryPromote(Impl::MaskNeed::kNow);
   s.worker->drain();
   s.finished = true;
 }

@@ -9,7 +9,8 @@ void KeyframeSelectorConfig::read(ConfigReader& section) {
       .get("min_visible_ratio", min_visible_ratio, 0.0, 1.0)
       .get("min_inlier_ratio", min_inlier_ratio, 0.0, 1.0)
       .get("max_translation", max_translation, 0.0, 1e6)
-      .get("max_rotation_deg", max_rotation_deg, 0.0, 180.0);
+      .get("max_rotation_deg", max_rotation_deg, 0.0, 180.0)
+      .get("min_motion_interval", min_motion_interval, 1, 100000);
 }
 
 std::string keyframeReasonName(KeyframeReason reason) {
@@ -34,6 +35,7 @@ KeyframeDecision decideKeyframe(const KeyframeSelectorConfig& config, int frames
   const double inlier_ratio =
       tracking.stats.visible ? static_cast<double>(tracking.stats.inliers) / static_cast<double>(tracking.stats.visible) : 0.0;
   if (inlier_ratio < config.min_inlier_ratio) return yes(KeyframeReason::kInliers);
+  if (frames_since_keyframe < config.min_motion_interval) return {};
   if (tracking.T_cur_kf.translation().norm() > config.max_translation) return yes(KeyframeReason::kTranslation);
   const double deg = rotationAngle(tracking.T_cur_kf.rotation()) * 180.0 / M_PI;
   if (deg > config.max_rotation_deg) return yes(KeyframeReason::kRotation);

@@ -15,6 +15,10 @@
 #include <memory>
 #include <vector>
 
+namespace riw {
+class ConfigReader;
+}
+
 namespace riw::synth {
 
 /// Light of one render. The weather variants re-render the same frame with other Lighting.
@@ -28,9 +32,17 @@ struct Lighting {
   float road_wetness = 0.0f;                           // 0 dry .. 1 wet: is_road materials
                                                        // darken and gain a specular sun glint
   float exposure = 1.0f;                               // multiplies radiance before tone map
+  float turbidity = 3.0f;                              // haze (Preetham's T): width of the bright
+                                                       // horizon band and of the sun's glow
+  float cloud_cover = 0.0f;                            // share of the sky's cloud layer covered
+  uint64_t cloud_seed = 0;                             // pattern of the clouds
+  // The sky model (gradient, glow, clouds, sun disc) is skyRadiance() in sky.hpp.
 
   /// Sun from elevation/azimuth (degrees; azimuth from world +x towards +y).
   static Lighting fromSun(double elevation_deg, double azimuth_deg);
+  /// A scene's daylight (Scene::sun, drawn by sampleDaylight): sun, sky, ambient, clouds and
+  /// metering exposure.
+  static Lighting fromDaylight(const SunDefaults& daylight);
 };
 
 /// Camera sensor model applied after shading (see toSensorImage).
@@ -47,6 +59,8 @@ struct CameraRenderOptions {
   SensorNoise noise;             // sensor noise added to `bgr`
   uint64_t noise_seed = 0;       // per-frame seed (determinism); mixed with the frame index
   bool compute_normals = true;   // fill CameraFrame::normal
+  bool make_bgr = true;          // false: leave CameraFrame::bgr empty (the caller develops
+                                 // linear_rgb itself, e.g. with camera effects)
 };
 
 /// The per-frame camera output. All images are width x height; "no hit" pixels (sky) have
@@ -66,6 +80,7 @@ struct CameraFrame {
   cv::Mat normal;         // CV_32FC3 world-frame unit normal (x, y, z) of the hit, 0 for sky
   cv::Mat sun_visible;    // CV_8U 255 where the sun lights the hit (not shadowed, facing it)
   Eigen::Vector3f sun_direction;  // the Lighting::sun_direction used (world frame)
+  float exposure = 1.0f;          // the Lighting::exposure used (linear_rgb includes it)
   SE3 T_world_cam;        // pose of the rendering camera
   double time = 0;        // scene time of the render (s)
 };
@@ -75,11 +90,51 @@ struct LidarConfig {
   int azimuth_steps = 2083;           // columns per 360 deg turn
   double max_range = 120.0;           // m, no return beyond
   double min_range = 1.0;             // m, returns closer are dropped (own car)
-  double range_noise_sigma = 0.02;    // m, Gaussian range noise
+  double range_noise_sigma = 0.015;   // m, Gaussian range noise at zero range ...
+  double range_noise_per_m = 0.0002;  // ... growing by this per m of range
   uint64_t noise_seed = 0;            // per-frame seed (mixed with the frame index)
-  /// Elevation angles (degrees, beam 0 = top). Empty -> hdl64Elevations().
+  /// Nominal elevation angles (degrees, beam 0 = top). Empty -> hdl64Elevations().
   std::vector<double> elevations_deg;
+  // Per-beam calibration, fixed for the sensor (lidarBeamCalibration): the 64 lasers differ.
+  uint64_t calibration_seed = 64;
+  double beam_elevation_sigma_deg = 0.04;  // true elevation - nominal (points follow the true one)
+  double beam_range_bias_sigma = 0.01;     // m, constant range offset per beam
+  double beam_gain_sigma = 0.25;           // log-normal spread of the beams' power x gain
+  // Lost returns (lidar_scan.cpp): keep with probability (1 - dropout_rate) * p_detect(P) *
+  // (1 - specular_loss * specular^2 * (1 - cos / 2)), P = rho cos(incidence) gain min(1, (10/r)^2),
+  // p_detect = 1 / (1 + (detection_threshold / P)^(1 / detection_softness)).
+  double dropout_rate = 0.02;              // random loss per return
+  double detection_threshold = 4.5e-4;     // P detected half of the time (0 = every hit returns)
+  double detection_softness = 0.3;         // width of the detection edge (decades of P)
+  double specular_loss = 1.0;              // glossy paint and glass mirror the pulse away
+  bool volume_returns = true;              // Material::lidar_penetration: a return comes from
+                                           // depth u * penetration (u uniform) below the surface,
+                                           // u * penetration / cos(incidence) along the ray
+  // Remission (the .bin's 4th float): rho (f + (1 - f) cos) gain exp(-r / range_decay), times
+  // (1 + noise N), plus noise / 4 N, clamped to [0, 1] and rounded to the quantum.
+  double intensity_incidence_floor = 0.5;  // f: share of the remission that does not fall with incidence
+  double intensity_range_decay = 150.0;    // m (0 = no range falloff)
+  double intensity_noise = 0.05;
+  double intensity_quantum = 0.01;         // KITTI's remissions are multiples of 0.01 (0 = continuous)
+
+  /// The ideal sensor of the earlier releases: nominal beams, 2 cm range noise, every hit
+  /// returns, remission = rho (0.2 + 0.8 cos(incidence)).
+  static LidarConfig ideal();
+  /// Reads a "lidar" section: model (realistic | ideal: the starting point), then any field
+  /// by its name (azimuth_steps, max_range, ..., intensity_quantum).
+  void read(ConfigReader& section);
 };
+
+/// The sensor's own per-beam constants (from LidarConfig's calibration fields).
+struct LidarBeamCalibration {
+  std::vector<double> elevation_deg;  // true elevation of each beam
+  std::vector<double> range_bias_m;   // constant range offset
+  std::vector<double> gain;           // power x gain factor (mean ~1)
+};
+LidarBeamCalibration lidarBeamCalibration(const LidarConfig& config);
+/// Returned power (normalised, see LidarConfig) of a return and its detection probability.
+double lidarReturnStrength(double reflectivity, double cos_incidence, double gain, double range);
+double lidarDetectionProbability(double strength, const LidarConfig& config);
 /// The 64 HDL-64E-like elevations: upper block 32 beams +2.0 .. -8.33 deg (1/3 deg), lower
 /// block 32 beams -8.83 .. -24.33 deg (1/2 deg), top to bottom.
 std::vector<double> hdl64Elevations();

@@ -10,6 +10,7 @@
 // on the ground under the Velodyne.
 #include <riw/core/camera.hpp>
 #include <riw/core/se3.hpp>
+#include <riw/datasets/synth/camera_effects.hpp>
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -25,12 +26,14 @@ constexpr uint16_t kCar = 10;          // parked (static) car
 constexpr uint16_t kRoad = 40;         // road surface
 constexpr uint16_t kSidewalk = 48;     // sidewalk / kerb
 constexpr uint16_t kBuilding = 50;     // building facade and roof
-constexpr uint16_t kFence = 51;        // highway guard rails / median barrier
+constexpr uint16_t kFence = 51;        // guard rails, median barrier, low walls, railings
 constexpr uint16_t kLaneMarking = 60;  // painted lane marking (SemanticKITTI "lane-marking")
-constexpr uint16_t kVegetation = 70;   // tree crowns, hedges
+constexpr uint16_t kVegetation = 70;   // tree crowns, hedges, bushes
 constexpr uint16_t kTrunk = 71;        // tree trunks
 constexpr uint16_t kTerrain = 72;      // grass / ground between roads and buildings
-constexpr uint16_t kPole = 80;         // lamp / sign poles
+constexpr uint16_t kPole = 80;         // lamp / sign poles, delineators
+constexpr uint16_t kTrafficSign = 81;  // sign plates
+constexpr uint16_t kOtherObject = 99;  // bins, bollards, hydrants, bike racks
 constexpr uint16_t kMovingCar = 252;   // car moving at the frame time
 }  // namespace cls
 
@@ -46,6 +49,8 @@ enum class Texture : uint8_t {
   kFoliage,      // high-frequency green noise
   kGlass,        // dark, slightly reflective (car windows)
   kNoise,        // generic multi-octave value noise
+  kMarking,      // road paint worn through to the asphalt in places
+  kGrass,        // grass with dry patches and bare soil
 };
 
 /// Surface appearance for the camera and the LiDAR.
@@ -57,9 +62,21 @@ struct Material {
   float texture_contrast = 0.3f;                   // 0 = albedo only, 1 = full-strength pattern
   float specular = 0.0f;                           // Blinn-Phong specular weight (dry)
   float shininess = 32.0f;                         // Blinn-Phong exponent
+  float clearcoat = 0.0f;                          // weight of a mirror-like coat (car paint, glass,
+                                                   // lamps): Schlick-Fresnel reflection of the sky /
+                                                   // street and a sharp sun glint; 0 = none
+  float metallic = 0.0f;                           // 0..1: the Blinn-Phong lobe takes the albedo's
+                                                   // colour (metallic paint)
   float lidar_reflectivity = 0.3f;                 // diffuse LiDAR reflectivity in [0, 1]
   bool is_road = false;                            // wets in rain (weather helper / Lighting)
   bool tintable = false;                           // replaced by SceneObject::tint (car paint)
+  uint8_t texture_variant = 0;                     // kFacade: style (low nibble: 0 brick,
+                                                   // 1 plaster, 2 office glass, 3 concrete
+                                                   // panels) | ground floor << 4 (0 as above,
+                                                   // 1 shop fronts, 2 doors)
+  float lidar_penetration = 0.0f;                  // m: LiDAR returns come from inside a layer
+                                                   // this deep (grass blades, leaves), not
+                                                   // from its surface (0 = hard surface)
 };
 
 /// A triangle mesh in its object frame. triangle_material indexes Scene::materials.
@@ -68,6 +85,8 @@ struct Mesh {
   std::vector<Eigen::Vector3f> vertices;           // object-frame positions (m)
   std::vector<Eigen::Vector3i> triangles;          // counter-clockwise seen from outside
   std::vector<uint16_t> triangle_material;         // one Scene::materials index per triangle
+  std::vector<Eigen::Vector3f> normals;            // optional unit shading normal per vertex (object
+                                                   // frame; camera only); empty = flat faces
   Eigen::Vector3f half_extent{0, 0, 0};            // half size of the bounding box (cars: box)
   Eigen::Vector3f center{0, 0, 0};                 // bounding-box centre in the object frame
 };
@@ -100,10 +119,20 @@ struct SceneObject {
   SE3 poseAt(double t) const { return moving ? trajectory.at(t) : pose; }
 };
 
-/// Scene-level lighting defaults (renderer.hpp's Lighting is what a render uses).
+/// The scene's daylight, drawn per scene by sampleDaylight (sky.hpp); Lighting::fromDaylight
+/// turns it into the Lighting of the clear-weather render. Colours are linear RGB.
 struct SunDefaults {
   double elevation_deg = 50.0;     // sun elevation above the horizon
   double azimuth_deg = 135.0;      // from world +x towards +y
+  double turbidity = 3.0;          // haze (Preetham's T)
+  double cloud_cover = 0.0;        // share of the cloud layer covered (0 = clear sky)
+  uint64_t cloud_seed = 0;         // cloud pattern
+  Eigen::Vector3f sun_color{1.00f, 0.97f, 0.90f};   // direct sun (Lighting::sun_color)
+  Eigen::Vector3f ambient{0.30f, 0.33f, 0.38f};     // sky + bounce light (Lighting::ambient)
+  Eigen::Vector3f sky_zenith{0.25f, 0.45f, 0.85f};  // sky radiance overhead
+  Eigen::Vector3f sky_horizon{0.70f, 0.80f, 0.92f}; // sky radiance at the horizon
+  double exposure = 1.0;           // metering (Lighting::exposure): brightness kept near the
+                                   // reference daylight's
 };
 
 /// The complete world of one sequence.
@@ -121,6 +150,8 @@ struct Scene {
   int image_width = 1241;                  // image_2 size of KITTI 00
   int image_height = 376;
   SunDefaults sun;
+  CameraEffects camera_effects;            // image_2's camera (exposure, blur, noise, ...),
+                                           // drawn per scene by sampleCameraEffects
 
   double frameTime(size_t i) const { return static_cast<double>(i) / frame_rate; }
   /// T_world_velo at frame i.

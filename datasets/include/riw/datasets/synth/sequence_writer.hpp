@@ -37,10 +37,12 @@ struct SequenceOptions {
   bool progress = true;                  // Progress line on stderr
   int threads = 0;                       // worker threads (0 = all cores); the output bytes
                                          // do not depend on it (tested)
-  CameraRenderOptions camera;            // image_2 render options
+  CameraRenderOptions camera;            // image_2 render options (its SensorNoise only when
+                                         // Scene::camera_effects is disabled; else the scene's
+                                         // camera develops every image, see cameraImage)
   LidarConfig lidar;                     // LiDAR options
   Lighting lighting;                     // clear-weather light (sun from Scene::sun if unset)
-  bool lighting_from_scene = true;       // use Lighting::fromSun(Scene::sun) for image_2
+  bool lighting_from_scene = true;       // use Lighting::fromDaylight(Scene::sun) for image_2
   bool shadows = true;                   // cast shadow rays for image_2
 };
 

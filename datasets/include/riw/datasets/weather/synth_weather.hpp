@@ -10,7 +10,8 @@
 //   sunset    re-render with the low warm sun (renderer shadow rays: long shadows) -> grade
 //   morning   re-render with the low cool sun (long shadows) -> grade
 //   overcast  re-render with ambient light only, no shadows -> low contrast/saturation grade
-// then exposure and synth::toSensorImage (tone curve + seeded sensor noise). With
+// then exposure and the scene's camera, synth::cameraImage (camera effects: exposure drift,
+// blur, vignetting, noise, white balance, tone curve; toSensorImage when disabled). With
 // WeatherConfig::rerender = false the re-renders are replaced by relightApproximate (no new
 // cast shadows).
 #include <riw/datasets/synth/renderer.hpp>
@@ -24,8 +25,8 @@ namespace riw::weather {
 /// exposure is applied by renderWeatherVariant, so Lighting::exposure stays 1).
 synth::Lighting toSynthLighting(const LightingPreset& preset);
 
-/// The scene's clear-weather light (what writeSequence renders image_2 with): the scene's sun,
-/// the renderer's default colours.
+/// The scene's clear-weather light (what writeSequence renders image_2 with): Scene::sun's
+/// direction, colours and metering exposure (its clouds and turbidity only shape the sky).
 LightingPreset clearPreset(const synth::Scene& scene);
 
 /// The buffers of a render: linear_rgb, range, normals, T_world_cam from `frame`, road mask

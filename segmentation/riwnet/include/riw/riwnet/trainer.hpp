@@ -59,6 +59,11 @@ class Trainer {
   /// The trained network (inference thresholds as configured) written as a model file.
   void saveModel(const std::string& path);
 
+  /// Lengthens or shortens the run to `steps` (>= step()). Allowed only while every step taken so
+  /// far had the same learning rate under both schedules (before the first decay of either), so
+  /// the run stays bit for bit the one a fresh start with `steps` would give; throws otherwise.
+  void setSteps(int64_t steps);
+
   int64_t step() const { return step_; }
   uint64_t seed() const { return seed_; }
   const TrainConfig& trainConfig() const { return train_; }

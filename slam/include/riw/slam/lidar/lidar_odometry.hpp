@@ -53,6 +53,7 @@ struct LidarFrameResult {
   size_t input_points = 0, kept_points = 0, dynamic_points = 0;
   size_t edges = 0, planes = 0;              // features fed to the registration
   int edge_matches = 0, plane_matches = 0;   // correspondences in the last round
+  int inliers = 0;                           // residuals below inlier_distance at the final pose
   int iterations = 0, solver_iterations = 0;
   bool converged = false;  // registration converged (false also for skipped/empty frames)
   bool keyframe = false;

@@ -1,7 +1,10 @@
 #pragma once
 // Runs a MotionSegmenter on keyframes in a worker thread, as DV-LOAM/RiWNet do, so tracking
 // never waits for segmentation. Requests own copies of their inputs; results are collected by
-// keyframe id. The segmenter is only ever called from the worker thread.
+// keyframe id. The segmenter is only ever called from the worker thread. With latest_only, the
+// worker takes the newest waiting request and answers the older waiting ones at once as skipped
+// (LOAM's mapping drops stale frames the same way): a slow segmenter then always works on the
+// freshest keyframe and its queue never grows.
 #include <riw/segmentation/motion_segmenter.hpp>
 
 #include <condition_variable>
@@ -10,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -28,11 +32,12 @@ struct SegmentationResult {
   InstanceMasks masks;
   double elapsed_ms = 0;
   std::string error;  // non-empty when the segmenter threw; masks are then empty
+  bool skipped = false;  // latest_only: a newer request was waiting, this one never ran (no masks)
 };
 
 class AsyncSegmenter {
  public:
-  explicit AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter);
+  explicit AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only = false);
   ~AsyncSegmenter();  // finishes queued requests, then joins
   AsyncSegmenter(const AsyncSegmenter&) = delete;
   AsyncSegmenter& operator=(const AsyncSegmenter&) = delete;
@@ -42,6 +47,11 @@ class AsyncSegmenter {
   std::optional<SegmentationResult> poll(size_t keyframe_id);
   /// Blocks until the result for keyframe_id is ready (it must have been submitted).
   SegmentationResult wait(size_t keyframe_id);
+  /// wait() for at most timeout_ms; nullopt when the result is not ready by then.
+  std::optional<SegmentationResult> waitFor(size_t keyframe_id, double timeout_ms);
+  /// The result for keyframe_id is no longer wanted: a queued request is dropped, a running one's
+  /// result discarded when it comes, a ready one forgotten.
+  void cancel(size_t keyframe_id);
   size_t pending() const;
   const std::string& segmenterName() const { return name_; }
 
@@ -50,10 +60,13 @@ class AsyncSegmenter {
 
   std::unique_ptr<MotionSegmenter> segmenter_;
   std::string name_;
+  bool latest_only_ = false;
   mutable std::mutex mutex_;
   std::condition_variable work_cv_, done_cv_;
   std::deque<SegmentationRequest> queue_;
   std::map<size_t, SegmentationResult> done_;
+  std::optional<size_t> running_;  // the request the worker is on
+  std::set<size_t> cancelled_;     // running requests whose results are not wanted
   size_t in_flight_ = 0;
   bool stopping_ = false;
   std::thread worker_;

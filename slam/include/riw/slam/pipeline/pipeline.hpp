@@ -2,10 +2,10 @@
 // The DV-LOAM-style pipeline (Wang et al., Remote Sensing 2021) with moving-object removal:
 //   every frame : direct visual tracking against the current keyframe (LiDAR depth)
 //   keyframes   : the segmenter runs on (image_k, image_k+1) in a worker thread; when its masks
-//                 arrive (tracking never waits unless max_segmentation_lag frames passed) the
-//                 dynamic filter strips masked LiDAR points and clusters, LiDAR scan-to-map
-//                 (Ceres) refines the visual pose, the keyframe is re-anchored in the tracker with
-//                 masked visual points, and the cleaned scan is fused into the OctoMap (worker).
+//                 arrive the dynamic filter strips masked LiDAR points and clusters, LiDAR
+//                 scan-to-map (Ceres) refines the visual pose, the keyframe is re-anchored in the
+//                 tracker with masked visual points, and the cleaned scan is fused into the
+//                 OctoMap (worker). Tracking does not wait for the masks (SegmentationPolicy).
 //   other frames: T_world_j = T_world_kf (refined) * T_kf_j (visual).
 // Mode `lidar` runs LiDAR odometry on every frame instead (segmenter `oracle` then flags
 // labelled moving points). World = velodyne frame of the first frame; posesCam0() converts to
@@ -34,11 +34,49 @@ enum class PipelineMode { kVisualLidar, kLidar };
 PipelineMode parsePipelineMode(const std::string& name);
 std::string pipelineModeName(PipelineMode mode);
 
+/// What tracking does while a keyframe waits for its masks. A keyframe's dynamic filter, LiDAR
+/// refinement and map fusion run once its masks are there (keyframes in order).
+enum class SegmentationPolicy {
+  /// One keyframe waits at a time (no keyframe is selected meanwhile); frames are tracked against
+  /// the last masked keyframe, and tracking waits for the masks once max_segmentation_lag frames
+  /// passed or that reference grew poor (a frame saw less than keyframes.min_visible_ratio of
+  /// it). The previous release's behaviour; a slow segmenter slows every frame down.
+  kWait,
+  /// As kWait, but tracking waits for masks at most max_mask_wait_ms a frame: a fast segmenter
+  /// (the oracle) is waited for, a slow one (RiWNet on 2 cores) never holds the frame rate down,
+  /// as LOAM's mapping runs behind its odometry. When the reference grew poor and the masks are
+  /// late, the waiting keyframe becomes the reference unmasked (its points are re-selected with
+  /// the masks when they arrive: KeyframeReport::tracked_before_masks), and keyframes are selected
+  /// behind it as usual. The segmenter always takes the newest keyframe waiting and skips older
+  /// ones still queued (AsyncSegmenter latest_only; LOAM's mapping drops stale frames so:
+  /// KeyframeReport::segmentation_skipped), and a keyframe whose masks are not there
+  /// max_mask_lag frames after it is refined without them (KeyframeReport::masks_late): the
+  /// LiDAR refinement keeps the trajectory right and must not wait for a slow network (synthetic
+  /// jam, RiWNet: 60 frames without refinement made t_err 18 %). Keyframes without masks are
+  /// LiDAR-refined like `none` ones but only add their range images to the map, not their scans.
+  /// So the segmenter's speed sets which keyframes get masks, never the frame rate: all of them
+  /// when it keeps up, about one per segmentation time when it does not. Two waits are bounded by
+  /// one segmentation instead of max_mask_wait_ms: the first keyframe's masks (it seeds the map),
+  /// and those of a keyframe tracking failed on (in stop-and-go traffic an unmasked or late
+  /// reference there made t_err 0.35-0.76 % instead of 0.07 %: synthetic jam, oracle delayed
+  /// 250 ms, 10 Hz playback).
+  kAsync,
+};
+/// "wait" | "async"; throws riw::Error otherwise.
+SegmentationPolicy parseSegmentationPolicy(const std::string& name);
+std::string segmentationPolicyName(SegmentationPolicy policy);
+
 struct PipelineConfig {
   PipelineMode mode = PipelineMode::kVisualLidar;
   lidar::LidarOdometryConfig lidar;          // section "lidar"
   visual::DirectTrackerConfig visual;        // section "visual"
-  visual::KeyframeSelectorConfig keyframes;  // section "keyframes"
+  /// Section "keyframes". Defaults: max_translation 1.5 m, min_motion_interval 2. Measured with
+  /// `run` (synthetic, loaded 2 cores): the static urban route (120 frames, seed 21) drifts less
+  /// with more keyframes (2.0 m: 42 keyframes, t_err 0.069 %; 1.5 m: 60, 0.058 %; lidar mode
+  /// 0.057 %); at highway speed (2.2 m a frame, 300 frames, seed 7) every frame was a keyframe and
+  /// LiDAR mapping ran on each (298 keyframes, t_err 0.249 %), min_motion_interval 2 halves that
+  /// (157, 0.270 %).
+  visual::KeyframeSelectorConfig keyframes;
   DynamicFilterConfig dynamic;               // section "dynamic"
   /// Section "fusion". The pipeline casts one ray per 1 m cell of endpoints (every leaf is still
   /// a hit): 154 instead of 317 ms a scan on the 400-frame urban run, the same SA/DA on the foggy
@@ -53,16 +91,29 @@ struct PipelineConfig {
                                      // (fusion costs ~150 ms a scan: it must keep up on 2 cores)
   double visibility_min_distance = 2.0;  // m; keyframes between fused ones add a range image for
                                          // the map's visibility check (~4 ms each) this often
+  /// Nice levels the fusion worker runs below the tracking thread and the segmenter: fusion only
+  /// has to be done by finish(), while tracking sets the frame rate and the segmenter which
+  /// keyframes get masks (2 cores: the three compete).
+  int fusion_niceness = 10;
   /// Visual-lidar mode: lidar.plane_voxel of the keyframe registration (0 = lidar.plane_voxel).
   /// LiDAR runs on keyframes only (~40 % of the frames), so it affords denser planes than lidar
   /// mode's 1.0 m: 400-frame static urban t_err 0.066 % -> 0.042 % (lidar mode: 0.050 %).
   double keyframe_plane_voxel = 0.7;
   bool window_refinement = true;   // sliding-window photometric refinement of every frame
-  int max_segmentation_lag = 2;    // frames a keyframe may wait for its masks before tracking waits
+  SegmentationPolicy segmentation_policy = SegmentationPolicy::kAsync;
+  int max_segmentation_lag = 2;    // kWait: frames a keyframe may wait for its masks before tracking waits
+  /// kAsync: the longest tracking waits for masks in one frame. At 10 frames/s a frame has 100 ms
+  /// and tracking + LiDAR mapping take 30-60 ms of it (2 cores); the oracle answers within a few
+  /// ms, RiWNet in 170-550 ms (1 thread, idle to loaded machine).
+  double max_mask_wait_ms = 20.0;
+  /// kAsync: frames a keyframe waits for its masks before it is refined without them. 5 frames =
+  /// 0.5 s at KITTI's 10 Hz: RiWNet (170-250 ms a pair on 1 thread, plus the frame t+1 it needs)
+  /// is in time on an idle machine; a pipeline running faster than real time outruns it.
+  int max_mask_lag = 5;
   /// Keyframes take their masks exactly max_segmentation_lag frames after the keyframe (or when
   /// tracking needs them sooner), never as soon as they happen to be ready: the results no longer
   /// depend on the segmenter's speed or the machine's load and repeat run to run (comparisons,
-  /// tests). Tracking then waits for slow segmenters.
+  /// tests). Tracking then waits for slow segmenters (kWait, whatever segmentation_policy says).
   bool deterministic_masks = false;
   /// Oracle only: also flag labelled moving points outside the camera's view (a 360-degree
   /// oracle); off by default so the oracle measures what image masks can do.
@@ -73,7 +124,8 @@ struct PipelineConfig {
   double hypothesis_disagreement_m = 0.15;
 
   /// Reads keys mode, fuse_map, fusion_min_distance, visibility_min_distance, window_refinement,
-  /// max_segmentation_lag, deterministic_masks, oracle_full_scan, hypothesis_disagreement_m,
+  /// segmentation_policy, max_segmentation_lag, max_mask_wait_ms, max_mask_lag, deterministic_masks,
+  /// fusion_niceness, oracle_full_scan, hypothesis_disagreement_m,
   /// keyframe_plane_voxel and
   /// the sections above.
   /// The caller calls finish() on the root reader.
@@ -92,7 +144,12 @@ struct KeyframeReport {
   size_t frame = 0;
   size_t instances = 0;            // masked instances
   double segmentation_ms = 0;      // in the worker
+  bool segmented = false;          // the segmenter's masks were applied (none, failed or skipped: false)
   int frames_waited = 0;           // frames between the keyframe and its masks
+  bool tracked_before_masks = false;  // kAsync: became the tracking reference unmasked, refreshed now
+  bool segmentation_skipped = false;  // kAsync: a newer keyframe was waiting, the segmenter skipped it
+  bool masks_late = false;            // kAsync: no masks max_mask_lag frames after it
+                                      // (both: LiDAR-refined without masks, only its range image fused)
   DynamicFilterCounts dynamic;     // what the filter removed
   size_t labelled_dynamic = 0;     // labelled moving points in the scan (oracle_full_scan / lidar mode)
   lidar::LidarFrameResult lidar;   // scan-to-map refinement

@@ -13,8 +13,13 @@ struct KeyframeSelectorConfig {
   int max_interval = 5;            // frames since the keyframe (0 = no limit)
   double min_visible_ratio = 0.7;  // of the keyframe's points projecting into the image
   double min_inlier_ratio = 0.4;   // inlier points / visible points
-  double max_translation = 2.0;    // m between keyframe and current frame
+  double max_translation = 1.5;    // m between keyframe and current frame
   double max_rotation_deg = 10.0;  // deg between keyframe and current frame
+  /// Frames since the keyframe before translation or rotation may make a keyframe; tracking
+  /// failure, visibility and inliers are never held back. 2 keeps keyframes at most every other
+  /// frame at highway speed (2.2 m a frame), where every frame became one and LiDAR mapping ran
+  /// on each: at lower speeds max_translation decides.
+  int min_motion_interval = 2;
 
   void read(ConfigReader& section);
 };
