@@ -234,6 +234,8 @@ SegmenterRun runOne(const CompareOptions& o, const KittiSequence& seq, const std
   p.progress = o.progress;
   r.run = runPipeline(p);
   kitti::writePoses(r.dir + "/poses.txt", r.run.poses_cam0);
+  std::error_code ec;  // a .partial left by an earlier compare that stopped is out of date now
+  std::filesystem::remove(p.partial_path, ec);
   writeFileAtomic(r.dir + "/poses.report.json", [&](std::ostream& s) { s << r.run.report.dump(2) << "\n"; });
   if (seq.hasLabels()) {
     r.fused_frames = fusedFrames(p.map_out, r.run);

@@ -71,6 +71,8 @@ int runMode(const RunOptions& o) {
   p.progress = o.progress;
   const PipelineRunOutput out = runPipeline(p);
   kitti::writePoses(o.out, out.poses_cam0);
+  std::error_code ec;  // a .partial left by an earlier run that stopped is out of date now
+  std::filesystem::remove(p.partial_path, ec);
   const std::string report = reportPath(o.out);
   writeFileAtomic(report, [&](std::ostream& s) { s << out.report.dump(2) << "\n"; });
   spdlog::info("{} frames in {:.1f} s ({:.1f} ms/frame); poses: {}; report: {}", out.poses_cam0.size(), out.wall_s,

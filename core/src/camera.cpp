@@ -1,6 +1,7 @@
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/camera.hpp>
 #include <riw/core/error.hpp>
+#include <riw/core/rotation_check.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -69,8 +70,16 @@ KittiCalibration KittiCalibration::load(const std::string& path) {
     Matrix34d m;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c) m(r, c) = v[r * 4 + c];
-    if (slot < 4) calib.P[slot] = m;
-    else calib.T_cam0_velo = SE3::fromMatrix34(m);
+    if (slot < 4) {
+      // P = K [I | t]: its left 3x3 block (K) must be invertible to back-project pixels.
+      if (!(std::abs(m.leftCols<3>().determinant()) > 1e-9) || !(m(0, 0) > 0) || !(m(1, 1) > 0))
+        throwFileError(path, lineno, "'" + key + "' is not a camera matrix (its 3x3 block is singular or fx, fy <= 0)");
+      calib.P[slot] = m;
+    } else {
+      if (const std::string why = rotationDefect(m.leftCols<3>()); !why.empty())
+        throwFileError(path, lineno, "'" + key + "': " + why);
+      calib.T_cam0_velo = SE3::fromMatrix34(m);
+    }
     seen[slot] = true;
   }
   const char* names[5] = {"P0", "P1", "P2", "P3", "Tr"};

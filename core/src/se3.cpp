@@ -1,4 +1,7 @@
+#include <riw/core/rotation_check.hpp>
 #include <riw/core/se3.hpp>
+
+#include <cstdio>
 
 #include <cmath>
 
@@ -71,6 +74,18 @@ SE3 SE3::fromKitti(const std::array<double, 12>& v) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) m(r, c) = v[r * 4 + c];
   return fromMatrix34(m);
+}
+
+std::string rotationDefect(const Eigen::Matrix3d& m, double tolerance) {
+  if (!m.allFinite()) return "the rotation block has a non-finite entry";
+  const double off = (m * m.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  char buf[96];
+  if (off > tolerance) {
+    std::snprintf(buf, sizeof buf, "the rotation block is not orthonormal (|R R^T - I| up to %.3g)", off);
+    return buf;
+  }
+  if (m.determinant() < 0) return "the rotation block is a reflection (determinant < 0)";
+  return "";
 }
 
 SE3 SE3::fromMatrix34(const Matrix34d& m) {

@@ -1,5 +1,6 @@
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
+#include <riw/core/rotation_check.hpp>
 #include <riw/datasets/kitti_io.hpp>
 
 #include <cmath>
@@ -69,6 +70,8 @@ std::vector<SE3> readPoses(const std::string& path) {
     if (v.size() != 12) throwFileError(path, lineno, "expected 12 numbers, found " + std::to_string(v.size()));
     std::array<double, 12> a{};
     std::copy(v.begin(), v.end(), a.begin());
+    const Eigen::Matrix3d R = (Eigen::Matrix3d() << a[0], a[1], a[2], a[4], a[5], a[6], a[8], a[9], a[10]).finished();
+    if (const std::string why = rotationDefect(R); !why.empty()) throwFileError(path, lineno, why);
     poses.push_back(SE3::fromKitti(a));
   }
   return poses;

@@ -1,6 +1,7 @@
 // Virtual KITTI 2 textgt files: one header line, then space-separated rows.
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
+#include <riw/core/rotation_check.hpp>
 #include <riw/datasets/vkitti2.hpp>
 
 #include <cmath>
@@ -270,8 +271,7 @@ std::vector<Extrinsics> readExtrinsics(const std::string& path) {
     if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-6)
       throwFileError(path, e.line, "last matrix row must be 0 0 0 1");
     const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-    if ((R * R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-3 || R.determinant() < 0)
-      throwFileError(path, e.line, "not a rotation matrix");
+    if (const std::string why = rotationDefect(R); !why.empty()) throwFileError(path, e.line, why);
     e.T_cam_world = SE3::fromMatrix34(m.topRows<3>());
   }
   return out;

@@ -110,6 +110,11 @@ TEST_F(CliRunPipeline, TruncatedScanStopsWithPartialPosesOrIsSkipped) {
   ASSERT_EQ(s.exit_code, 0) << s.err;
   EXPECT_EQ(lineCount(out("skip.txt")), 30u);
   EXPECT_NE(s.err.find("000012.bin"), std::string::npos);
+  // A later run that ends writes bad.txt and takes the out-of-date bad.txt.partial away.
+  const auto again = runCli("run --no-progress --sequence " + seq() + " --frames 0:4 --out " + out("bad.txt"));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(lineCount(out("bad.txt")), 4u);
+  EXPECT_FALSE(fs::exists(out("bad.txt.partial")));
 }
 
 TEST_F(CliRunPipeline, BadSegmenterAndModeOptions) {

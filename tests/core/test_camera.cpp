@@ -160,6 +160,17 @@ TEST(KittiCalibration, ParseErrorsNameFileAndLine) {
   EXPECT_EQ(loadError(nan), "calib.txt:1: 'P0' has a non-numeric value");
 
   EXPECT_EQ(loadError(std::string(kValidCalib) + "garbage line\n"), "calib.txt:6: expected 'KEY: numbers'");
+
+  // A camera matrix whose 3x3 block cannot be inverted, and a Tr that is no rigid motion.
+  std::string singular = kValidCalib;
+  singular.replace(singular.find("P2: 700 0 600 40 0 700"), 22, "P2: 700 0 600 40 0 0  ");
+  EXPECT_EQ(loadError(singular), "calib.txt:3: 'P2' is not a camera matrix (its 3x3 block is singular or fx, fy <= 0)");
+  std::string zeros = kValidCalib;
+  zeros.replace(zeros.find("Tr: 0 -1 0 0 0 0 -1 -0.08 1 0 0"), 31, "Tr: 0 0 0 0 0 0 0 -0.08 0 0 0");
+  EXPECT_THAT(loadError(zeros), HasSubstr("calib.txt:5: 'Tr': the rotation block is not orthonormal"));
+  std::string mirror = kValidCalib;
+  mirror.replace(mirror.find("Tr: 0 -1 0"), 10, "Tr: 0 1 0 ");
+  EXPECT_EQ(loadError(mirror), "calib.txt:5: 'Tr': the rotation block is a reflection (determinant < 0)");
   EXPECT_THROW(KittiCalibration::load("/nonexistent/calib.txt"), Error);
 }
 

@@ -127,6 +127,15 @@ TEST(KittiIo, BadTextFilesNameFileAndLine) {
   EXPECT_EQ(errorFrom([&] { kitti::readPoses(tmp.file("poses.txt")); }, "poses.txt"),
             "poses.txt:3: not a finite number: 'inf'");
   EXPECT_EQ(errorFrom([&] { kitti::readPoses(tmp.file("none.txt")); }, "none.txt"), "none.txt: cannot open pose file");
+  // Rotation blocks: %e rounding (1e-7) is re-orthonormalised, zeros and mirrors are refused.
+  test::writeFile(tmp.file("poses.txt"), ok + "9.999999e-01 1.2e-07 0 0 -1.2e-07 1.0000001 0 0 0 0 1 0\n");
+  EXPECT_EQ(kitti::readPoses(tmp.file("poses.txt")).size(), 2u);
+  test::writeFile(tmp.file("poses.txt"), ok + "0 0 0 1 0 0 0 2 0 0 0 3\n");
+  EXPECT_EQ(errorFrom([&] { kitti::readPoses(tmp.file("poses.txt")); }, "poses.txt"),
+            "poses.txt:2: the rotation block is not orthonormal (|R R^T - I| up to 1)");
+  test::writeFile(tmp.file("poses.txt"), "-1 0 0 0 0 1 0 0 0 0 1 0\n");
+  EXPECT_EQ(errorFrom([&] { kitti::readPoses(tmp.file("poses.txt")); }, "poses.txt"),
+            "poses.txt:1: the rotation block is a reflection (determinant < 0)");
 
   test::writeFile(tmp.file("times.txt"), "0.0\n0.1 0.2\n");
   EXPECT_EQ(errorFrom([&] { kitti::readTimes(tmp.file("times.txt")); }, "times.txt"),

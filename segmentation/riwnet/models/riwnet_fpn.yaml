@@ -1,0 +1,17 @@
+# RiWFPN-vs-FPN ablation of the shipped model: riwnet_default.yaml with a plain FPN neck (same
+# backbone, ConvLSTM, head, schedule and seed). `riwslam train --config riwnet_fpn.yaml --seed 1`.
+input: {height: 188, width: 621, pad_multiple: 32}
+backbone: {depth: 18, width: 0.5}
+neck: {type: fpn, channels: 64}
+temporal: {enabled: true, levels: [3, 4, 5], kernel: 3}
+head: {size: light, num_classes: 1}
+train:
+  steps: 10000          # about 2.5 h at 0.9 s per step on 2 cores (quiet machine); 18000 took 5-7 h
+  batch: 2              # frame pairs per step (the paper's)
+  lr: 0.001             # the paper's SGD settings
+  momentum: 0.9
+  weight_decay: 0.00001
+  warmup_steps: 500
+  decay_at: [0.75, 0.9166666666666666]
+  checkpoint_minutes: 5
+  augment: {scale_min: 0.8, scale_max: 1.25, flip_probability: 0.5, brightness: 0.3, contrast: 0.3, saturation: 0.3, hue: 0.03}
