@@ -156,8 +156,20 @@ fusion: {resolution: 0.3, moving: {enabled: false}}
     EXPECT_NE(std::string(e.what()).find("pipeline.yaml:1: unknown key 'keyframes.max_intervall'"), std::string::npos)
         << e.what();
   }
-  ConfigReader mode = ConfigReader::fromString("mode: stereo\n", "m.yaml");
-  EXPECT_THROW(PipelineConfig::fromConfig(mode), Error);
+  // Enum values name the file and line of the bad value.
+  const auto enumError = [](const std::string& yaml) {
+    ConfigReader r = ConfigReader::fromString(yaml, "m.yaml");
+    try {
+      PipelineConfig::fromConfig(r);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(enumError("fuse_map: true\nmode: stereo\n"), "m.yaml:2: 'mode' = 'stereo' is not one of: lidar, visual-lidar");
+  EXPECT_EQ(enumError("segmentation_policy: later\n"),
+            "m.yaml:1: 'segmentation_policy' = 'later' is not one of: wait, async");
+  EXPECT_EQ(enumError("visual:\n  alignment:\n    loss: cauchy\n").substr(0, 9), "m.yaml:3:");
 }
 
 }  // namespace

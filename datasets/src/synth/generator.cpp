@@ -27,7 +27,7 @@ std::string scenarioName(Scenario s) {
 
 void ScenarioConfig::read(ConfigReader& section) {
   std::string name = scenarioName(scenario);
-  section.get("scenario", name);
+  section.getChoice("scenario", name, {"urban", "highway", "jam"});
   scenario = parseScenario(name);
   section.get("seed", seed);
   section.get("frames", frames, size_t{1}, size_t{1000000});

@@ -42,14 +42,14 @@ std::string segmentationPolicyName(SegmentationPolicy policy) {
 PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   PipelineConfig c;
   std::string mode = pipelineModeName(c.mode);
-  root.get("mode", mode);
+  root.getChoice("mode", mode, {"lidar", "visual-lidar"});
   c.mode = parsePipelineMode(mode);
   root.get("fuse_map", c.fuse_map);
   root.get("fusion_min_distance", c.fusion_min_distance, 0.0, 1000.0);
   root.get("visibility_min_distance", c.visibility_min_distance, 0.0, 1000.0);
   root.get("window_refinement", c.window_refinement);
   std::string policy = segmentationPolicyName(c.segmentation_policy);
-  root.get("segmentation_policy", policy);
+  root.getChoice("segmentation_policy", policy, {"wait", "async"});
   c.segmentation_policy = parseSegmentationPolicy(policy);
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
   root.get("max_mask_wait_ms", c.max_mask_wait_ms, 0.0, 1e6);

@@ -9,7 +9,7 @@ namespace riw::visual {
 
 void DirectAlignmentConfig::read(ConfigReader& section) {
   std::string loss_name = robustLossName(loss);
-  section.get("loss", loss_name);
+  section.getChoice("loss", loss_name, {"none", "huber", "t", "student-t", "t-distribution"});
   loss = parseRobustLoss(loss_name);
   section.get("huber_threshold", huber_threshold, 0.1, 255.0)
       .get("t_dof", t_dof, 0.5, 1000.0)
