@@ -3,10 +3,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <thread>
 
 namespace riw::test {
 
@@ -42,6 +45,39 @@ CommandResult runCli(const std::string& args) {
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = readFile(tmp.file("out"));
+  r.err = readFile(tmp.file("err"));
+  return r;
+}
+
+CommandResult runCliAndSignal(const std::string& args, const std::function<bool(const std::string&)>& ready,
+                              int signal, double timeout_s) {
+  TempDir tmp;
+  // exec replaces the shell, so the pid is the CLI's own.
+  const std::string cmd = "exec " + std::string(RIW_CLI_PATH) + " " + args + " >" + tmp.file("out") + " 2>" + tmp.file("err");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  CommandResult r;
+  if (pid < 0) return r;
+  const auto start = std::chrono::steady_clock::now();
+  int status = 0;
+  bool exited = false;
+  while (!ready(readFile(tmp.file("err"))) &&
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < timeout_s) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      exited = true;  // finished (or failed) before the trigger appeared
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (!exited) {
+    ::kill(pid, signal);
+    ::waitpid(pid, &status, 0);
+  }
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
   r.out = readFile(tmp.file("out"));
   r.err = readFile(tmp.file("err"));
   return r;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace riw::test {
@@ -33,6 +34,11 @@ struct CommandResult {
 };
 /// Runs `riwslam ARGS` and captures stdout, stderr and the exit code.
 CommandResult runCli(const std::string& args);
+/// Runs `riwslam ARGS` in the background, sends it `signal` once `ready(stderr so far)` holds
+/// (polled every 20 ms; the signal goes anyway after `timeout_s`), waits for it and captures as
+/// runCli. exit_code is the process's exit status, or 128 + the signal when one killed it.
+CommandResult runCliAndSignal(const std::string& args, const std::function<bool(const std::string&)>& ready,
+                              int signal, double timeout_s = 120);
 /// Whole file as a string ("" when missing).
 std::string readFile(const std::string& path);
 void writeFile(const std::string& path, const std::string& text);

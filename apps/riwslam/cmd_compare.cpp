@@ -21,7 +21,8 @@
 // Output layout (every file written atomically):
 //   OUT/<segmenter>/poses.txt               KITTI poses (T_world_cam0), one per processed frame
 //   OUT/<segmenter>/poses.report.json       the run report of `riwslam run`
-//   OUT/<segmenter>/poses.txt.partial       only when a bad frame stopped that run
+//   OUT/<segmenter>/poses.txt.partial       only when a bad frame or SIGINT/SIGTERM stopped that
+//                                           run (compare then stops, exit 130 for a signal)
 //   OUT/<segmenter>/maps/...                map_exporter.hpp layout (map_cleaned.pcd, ...)
 //   OUT/<segmenter>/overlays/mask_NNNNNN.png mask overlays of the first few keyframes with masks
 //   OUT/compare.json                        see compareJson() below

@@ -8,7 +8,8 @@
 // frame as the world, converted from the LiDAR poses with Tr) and the run report POSES.report.json
 // beside it (the extension replaced: out.txt -> out.report.json). A frame that cannot be read
 // stops the run: the poses so far go to POSES.txt.partial and no POSES.txt is written;
-// --skip-bad-frames instead predicts that frame with constant velocity and goes on.
+// --skip-bad-frames instead predicts that frame with constant velocity and goes on. SIGINT /
+// SIGTERM (Ctrl-C, kill) stop it the same way, with exit code 130.
 //
 // Both modes run slam::Pipeline (pipeline_runner.cpp writes the report). The run report (JSON):
 // sequence, mode, segmenter, config, image_variant, first_frame, frames, keyframes, wall_time_s,

@@ -3,6 +3,7 @@
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/config.hpp>
 #include <riw/core/error.hpp>
+#include <riw/core/interrupt.hpp>
 #include <riw/core/timing.hpp>
 #include <riw/datasets/synth/generator.hpp>
 #include <riw/datasets/synth/sequence_writer.hpp>
@@ -79,7 +80,14 @@ int runSynth(const SynthArgs& a, CLI::App* cli) {
     parked += (!o.moving && o.instance_id != 0) ? 1 : 0;
   }
   const synth::WeatherHooks hooks = weather::makeWeatherHooks(wcfg, seq.camera);
+  InterruptGuard interrupt;
+  seq.stop_requested = [&interrupt] { return interrupt.interrupted(); };
   const size_t n = synth::writeSequence(world, seq, hooks);
+  if (n < world.frames)
+    throw Interrupted("synth: stopped by signal " + std::to_string(interrupt.signal()) + " after " + std::to_string(n) +
+                      " of " + std::to_string(world.frames) + " frames; their times and poses in " + a.out +
+                      "/sequences/" + a.sequence + "/times.txt.partial and " + a.out + "/poses/" + a.sequence +
+                      ".txt.partial");
   std::printf("synth: %zu frames of '%s' (seed %llu, %zu moving, %zu parked cars%s%s) -> %s/sequences/%s in %.1f s\n", n,
               world.scenario.c_str(), static_cast<unsigned long long>(world.seed), moving, parked,
               seq.weather.empty() ? "" : ", weather: ", a.weather.c_str(), a.out.c_str(), a.sequence.c_str(),

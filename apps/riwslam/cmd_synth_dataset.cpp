@@ -25,7 +25,9 @@
 //   DIR/dataset.json                               seed, scenes (scenario, seed, frames, split),
 //                                                  variants, subsets, counts; written last (a
 //                                                  run that stops early leaves dataset.json.partial
-//                                                  listing the finished scenes)
+//                                                  listing the finished scenes; SIGINT/SIGTERM
+//                                                  stop it so, exit 130, the scene in progress
+//                                                  with times.txt.partial and poses .partial)
 // Variants: fog from the clear render's radiance and range; rain, sunset, morning, overcast
 // re-rendered with their own light (low sun -> long cast shadows) then post-processed, see
 // riw/datasets/weather/synth_weather.hpp; config "weather: {rerender: false}" relights instead.
@@ -38,6 +40,7 @@
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/config.hpp>
 #include <riw/core/error.hpp>
+#include <riw/core/interrupt.hpp>
 #include <riw/core/log.hpp>
 #include <riw/core/progress.hpp>
 #include <riw/datasets/kitti_io.hpp>
@@ -196,6 +199,8 @@ int runSynthDataset(const SynthDatasetOptions& o) {
   const synth::WeatherHooks hooks = weather::makeWeatherHooks(weather_config, seq.camera);
 
   const std::string partial = o.out + "/dataset.json.partial";
+  InterruptGuard interrupt;
+  seq.stop_requested = [&interrupt] { return interrupt.interrupted(); };
   Progress progress("synth-dataset", static_cast<size_t>(o.scenes) * static_cast<size_t>(o.frames), !o.quiet);
   for (size_t k = 0; k < scenes.size(); ++k) {
     const SceneSpec& s = scenes[k];
@@ -208,7 +213,12 @@ int runSynthDataset(const SynthDatasetOptions& o) {
     const synth::Scene scene = synth::generateScene(sc);
     seq.sequence = s.sequence;
     seq.camera.noise_seed = s.seed;
-    synth::writeSequence(scene, seq, hooks);
+    if (synth::writeSequence(scene, seq, hooks) < scene.frames) {
+      progress.done();
+      throw Interrupted("synth-dataset: stopped by signal " + std::to_string(interrupt.signal()) + " in scene " +
+                        s.sequence + "; finished scenes in " + partial + ", scene " + s.sequence +
+                        "'s frames so far in times.txt.partial and poses/" + s.sequence + ".txt.partial");
+    }
     writeJson(partial, datasetJson(o, scenes, k + 1));
     progress.tick(s.frames);
   }

@@ -104,9 +104,16 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
     trainer = riwnet::Trainer::resume(a.resume, std::move(data));
     // A resumed run keeps its schedule: options that would change it must agree.
     if (!a.config.empty()) {
-      const auto [net, train] = readTrainingConfig(a.config);
+      auto [net, train] = readTrainingConfig(a.config);
+      // --steps overrides the file's steps, on the first run as on this one: the command that
+      // started a run with --steps resumes it unchanged.
+      if (cli.count("--steps")) train.steps = trainer->trainConfig().steps;
       if (net.toYaml() != trainer->model()->config().toYaml() || train.toYaml() != trainer->trainConfig().toYaml())
-        throw Error(a.config + ": differs from the configuration of checkpoint " + a.resume);
+        throw Error(a.config + ": differs from the configuration of checkpoint " + a.resume +
+                    (train.steps != trainer->trainConfig().steps
+                         ? " (steps " + std::to_string(train.steps) + " vs " + std::to_string(trainer->trainConfig().steps) +
+                               ": pass --steps)"
+                         : ""));
     }
     if (cli.count("--steps") && a.steps != trainer->trainConfig().steps) {
       try {

@@ -1,5 +1,7 @@
 #pragma once
 // Each subcommand lives in its own cmd_*.cpp and registers itself on the root CLI11 app.
+#include <riw/core/error.hpp>
+
 #include <CLI/CLI.hpp>
 
 #include <functional>
@@ -25,6 +27,12 @@ Command addTrainCommand(CLI::App& root);         // cmd_train.cpp
 Command addSegmentEvalCommand(CLI::App& root);   // cmd_segment_eval.cpp
 Command addSegmentCommand(CLI::App& root);       // cmd_segment.cpp
 Command addScanStatsCommand(CLI::App& root);     // cmd_scan_stats.cpp
+
+/// Thrown once SIGINT/SIGTERM stopped a command and what it computed is saved (.partial files);
+/// main prints the message and exits with kInterruptedExitCode (130).
+struct Interrupted : Error {
+  using Error::Error;
+};
 
 /// All subcommands, in the order `riwslam --help` lists them.
 inline std::vector<Command> addAllCommands(CLI::App& root) {

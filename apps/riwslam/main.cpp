@@ -1,6 +1,7 @@
 // riwslam: visual-LiDAR SLAM that removes moving objects. Exit codes: 0 success,
-// 1 runtime error (bad input included), 2 usage error.
+// 1 runtime error (bad input included), 2 usage error, 130 stopped by SIGINT/SIGTERM.
 #include <riw/core/error.hpp>
+#include <riw/core/interrupt.hpp>
 #include <riw/core/log.hpp>
 
 #include <cstdio>
@@ -25,6 +26,9 @@ int main(int argc, char** argv) {
     riw::configureLogging(log_level);
     for (auto& c : commands)
       if (c.cli->parsed()) return c.run();
+  } catch (const riw::app::Interrupted& e) {
+    std::fprintf(stderr, "interrupted: %s\n", e.what());
+    return riw::kInterruptedExitCode;
   } catch (const riw::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -2,6 +2,7 @@
 
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
+#include <riw/core/interrupt.hpp>
 #include <riw/core/progress.hpp>
 #include <riw/core/timing.hpp>
 #include <riw/datasets/kitti_io.hpp>
@@ -12,6 +13,7 @@
 
 #include <future>
 
+#include "commands.hpp"  // Interrupted
 #include "segmenters.hpp"
 
 namespace riw::app {
@@ -175,7 +177,7 @@ PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
   const bool visual = config.mode == slam::PipelineMode::kVisualLidar;
   const SegmenterRegistry registry = makeSegmenterRegistry();
   std::unique_ptr<MotionSegmenter> segmenter =
-      registry.create(o.segmenter, pipelineSegmenterOptions(o.segmenter, parseSegmenterOptions(o.segmenter_options)));
+      registry.createBesidePipeline(o.segmenter, parseSegmenterOptions(o.segmenter_options));
   const bool oracle = o.segmenter == "oracle";
   if (visual && !seq.hasImages(o.image_variant))
     throw Error(seq.directory() + ": --mode visual-lidar needs " + o.image_variant + "/*.png");
@@ -227,8 +229,22 @@ PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
   StageTimings load;
   Stopwatch wall;
   Progress progress("run " + seq.name() + " [" + o.segmenter + "]", end - begin, o.progress);
+  // Stops the run with the poses so far in partial_path (bad frame, Ctrl-C, kill).
+  auto stopWithPartial = [&](const std::string& why, bool interrupted) {
+    progress.done();
+    pipeline.finish();
+    if (!o.partial_path.empty()) kitti::writePoses(o.partial_path, pipeline.posesCam0());
+    const std::string msg = why + (o.partial_path.empty() ? "" : " (poses so far kept in " + o.partial_path + ")");
+    if (interrupted) throw Interrupted(msg);
+    throw Error(msg);
+  };
+  InterruptGuard interrupt;
   std::future<Loaded> next = std::async(std::launch::async, loadFrame, begin);
   for (size_t i = begin; i < end; ++i) {
+    if (interrupt.interrupted())
+      stopWithPartial(seq.directory() + ": stopped by signal " + std::to_string(interrupt.signal()) + " before frame " +
+                          std::to_string(i),
+                      true);
     std::future<Loaded> current = std::move(next);
     if (i + 1 < end) next = std::async(std::launch::async, loadFrame, i + 1);
     Loaded loaded;
@@ -238,12 +254,7 @@ PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
       load.add("load", loaded.ms);
       load.add("load_wait", waited.elapsedMs());
     } catch (const Error& e) {
-      if (!o.skip_bad_frames) {
-        progress.done();
-        pipeline.finish();
-        if (!o.partial_path.empty()) kitti::writePoses(o.partial_path, pipeline.posesCam0());
-        throw Error(std::string(e.what()) + (o.partial_path.empty() ? "" : " (poses so far kept in " + o.partial_path + ")"));
-      }
+      if (!o.skip_bad_frames) stopWithPartial(e.what(), false);
       spdlog::warn("frame {}: {} (predicted)", i, e.what());
       pipeline.skipFrame(i - begin, std::string("bad frame: ") + e.what());
       progress.tick();

@@ -22,7 +22,7 @@ struct PipelineRunOptions {
   std::string frames;                        // A:B
   std::string image_variant = "image_2";     // e.g. image_2_fog
   std::string map_out;                       // directory for maps ("" = none)
-  std::string partial_path;                  // where poses go when a bad frame stops the run
+  std::string partial_path;                  // where poses go when a bad frame or a signal stops the run
   std::string overlay_dir;                   // mask overlays of a few keyframes ("" = none)
   int max_overlays = 4;
   bool skip_bad_frames = false;
@@ -44,7 +44,8 @@ std::pair<size_t, size_t> parseFrameRange(const std::string& text, size_t num_fr
 slam::PipelineConfig loadPipelineConfig(const std::string& path, const std::string& mode);
 
 /// Runs the pipeline. On a bad frame without skip_bad_frames, writes the poses so far to
-/// options.partial_path (when set) and throws riw::Error naming the file.
+/// options.partial_path (when set) and throws riw::Error naming the file; on SIGINT/SIGTERM
+/// the same, throwing app::Interrupted (exit 130).
 PipelineRunOutput runPipeline(const PipelineRunOptions& options);
 
 /// Mask overlay: the image with instances tinted and removed LiDAR points drawn.

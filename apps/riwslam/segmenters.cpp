@@ -2,8 +2,6 @@
 
 #include <riw/core/error.hpp>
 
-#include <algorithm>
-#include <thread>
 #ifdef RIW_HAVE_RIWNET
 #include <riw/riwnet/torchscript_segmenter.hpp>  // registerSegmenters
 #endif
@@ -26,12 +24,6 @@ SegmenterOptions parseSegmenterOptions(const std::vector<std::string>& items) {
     o[item.substr(0, eq)] = item.substr(eq + 1);
   }
   return o;
-}
-
-SegmenterOptions pipelineSegmenterOptions(const std::string& name, SegmenterOptions options) {
-  if ((name == "riwnet" || name == "torchscript") && !options.count("threads"))
-    options["threads"] = std::to_string(std::max(1u, std::thread::hardware_concurrency() / 2));
-  return options;
 }
 
 }  // namespace riw::app

@@ -10,7 +10,15 @@ namespace {
 std::atomic<int> g_signal{0};  // written by the handler only (lock-free, async-signal-safe)
 static_assert(std::atomic<int>::is_always_lock_free, "the signal flag must be lock-free");
 
-extern "C" void onInterrupt(int sig) { g_signal.store(sig); }
+/// The first signal raises the flag; a second one (Ctrl-C pressed again while the run saves)
+/// gets the default action, so a user can always stop the process. Both calls are
+/// async-signal-safe.
+extern "C" void onInterrupt(int sig) {
+  if (g_signal.exchange(sig) != 0) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  }
+}
 
 }  // namespace
 

@@ -1,5 +1,7 @@
 #include <riw/segmentation/oracle_segmenter.hpp>
 
+#include <riw/core/error.hpp>
+
 #include <opencv2/imgproc.hpp>
 
 #include <string>
@@ -7,8 +9,20 @@
 namespace riw {
 
 OracleSegmenter::OracleSegmenter(const SegmenterOptions& options) {
-  const auto it = options.find("splat_radius");
-  if (it != options.end()) splat_radius_ = std::stoi(it->second);
+  // Other keys are ignored: compare passes its unprefixed options to every segmenter.
+  if (const auto it = options.find("splat_radius"); it != options.end()) {
+    const std::string& value = it->second;
+    size_t used = 0;
+    int radius = -1;
+    try {
+      radius = std::stoi(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != value.size() || radius < 0 || radius > 64)
+      throw Error("oracle: splat_radius must be an integer in [0, 64], got '" + value + "'");
+    splat_radius_ = radius;
+  }
 }
 
 InstanceMasks masksFromLabels(const PointCloud& scan, const KittiCalibration& calib, cv::Size size, int radius) {

@@ -2,6 +2,9 @@
 #include <riw/segmentation/motion_segmenter.hpp>
 #include <riw/segmentation/oracle_segmenter.hpp>
 
+#include <algorithm>
+#include <thread>
+
 namespace riw {
 
 namespace {
@@ -24,7 +27,9 @@ SegmenterRegistry SegmenterRegistry::withBuiltins() {
   return r;
 }
 
-void SegmenterRegistry::add(const std::string& name, SegmenterFactory factory) { factories_[name] = std::move(factory); }
+void SegmenterRegistry::add(const std::string& name, SegmenterFactory factory, bool threaded) {
+  factories_[name] = Entry{std::move(factory), threaded};
+}
 
 std::vector<std::string> SegmenterRegistry::names() const {
   std::vector<std::string> n;
@@ -39,7 +44,19 @@ std::unique_ptr<MotionSegmenter> SegmenterRegistry::create(const std::string& na
     for (const auto& n : names()) known += (known.empty() ? "" : ", ") + n;
     throw Error("unknown segmenter '" + name + "' (known: " + known + ")");
   }
-  return it->second(options);
+  return it->second.factory(options);
+}
+
+SegmenterOptions SegmenterRegistry::besidePipelineOptions(const std::string& name, SegmenterOptions options) const {
+  const auto it = factories_.find(name);
+  if (it != factories_.end() && it->second.threaded && !options.count("threads"))
+    options["threads"] = std::to_string(std::max(1u, std::thread::hardware_concurrency() / 2));
+  return options;
+}
+
+std::unique_ptr<MotionSegmenter> SegmenterRegistry::createBesidePipeline(const std::string& name,
+                                                                          SegmenterOptions options) const {
+  return create(name, besidePipelineOptions(name, std::move(options)));
 }
 
 }  // namespace riw

@@ -83,16 +83,14 @@ class DelayedSegmenter final : public MotionSegmenter {
   double delay_ms_;
 };
 
-/// The registry of `riwslam run`, with its thread default for LibTorch segmenters beside the
-/// pipeline (apps/riwslam/segmenters.hpp, pipelineSegmenterOptions): half the cores.
+/// The registry of `riwslam run`; LibTorch segmenters beside the pipeline get half the cores
+/// (SegmenterRegistry::createBesidePipeline).
 std::unique_ptr<MotionSegmenter> makeSegmenter(const std::string& name, SegmenterOptions options) {
   SegmenterRegistry registry = SegmenterRegistry::withBuiltins();
 #ifdef RIW_HAVE_RIWNET
   riwnet::registerSegmenters(registry);
 #endif
-  if ((name == "riwnet" || name == "torchscript") && !options.count("threads"))
-    options["threads"] = std::to_string(std::max(1u, std::thread::hardware_concurrency() / 2));
-  return registry.create(name, options);
+  return registry.createBesidePipeline(name, std::move(options));
 }
 
 /// User + system CPU time of the whole process (every thread), ms.

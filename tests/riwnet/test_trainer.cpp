@@ -169,6 +169,15 @@ TEST(TrainCli, TrainsResumesAndWritesALoadableModel) {
   r = riw::test::runCli("train --data " + dir.path() + " --resume " + out + ".ckpt --out " + out + " --steps 3");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT((r.out + r.err), HasSubstr("cannot change the run from 2 to 3 steps at step 2: step 1 would have had another learning rate"));
+  // The command that started the run (--config and --steps overriding the file's steps, which
+  // the YAML leaves at its default) resumes it; without --steps the file's steps differ.
+  r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("tiny.yaml") + " --resume " + out +
+                        ".ckpt --out " + out + " --steps 2");
+  EXPECT_EQ(r.exit_code, 0) << (r.out + r.err);
+  r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("tiny.yaml") + " --resume " + out +
+                        ".ckpt --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT((r.out + r.err), HasSubstr("differs from the configuration of checkpoint " + out + ".ckpt (steps"));
   // --export-only writes the checkpoint's weights without training; it needs --resume.
   r = riw::test::runCli("train --data " + dir.path() + " --resume " + out + ".ckpt --out " + dir.file("e.pt") + " --export-only");
   ASSERT_EQ(r.exit_code, 0) << (r.out + r.err);

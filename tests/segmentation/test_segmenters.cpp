@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <thread>
+
 namespace riw {
 namespace {
 
@@ -35,6 +38,40 @@ TEST(Registry, BuiltinsAndUnknownNames) {
   EXPECT_EQ(cv::countNonZero(m.ids), 0);
 }
 
+
+TEST(Registry, ThreadedSegmentersBesideThePipelineGetHalfTheCores) {
+  SegmenterRegistry r = SegmenterRegistry::withBuiltins();
+  SegmenterOptions seen;
+  r.add("threaded-probe", [&seen](const SegmenterOptions& o) {
+    seen = o;
+    return SegmenterRegistry::withBuiltins().create("none");
+  }, /*threaded=*/true);
+  const std::string half = std::to_string(std::max(1u, std::thread::hardware_concurrency() / 2));
+  r.createBesidePipeline("threaded-probe", {{"model", "m.pt"}});
+  EXPECT_EQ(seen.at("threads"), half);
+  EXPECT_EQ(seen.at("model"), "m.pt");
+  r.createBesidePipeline("threaded-probe", {{"threads", "3"}});
+  EXPECT_EQ(seen.at("threads"), "3");  // the user's choice wins
+  r.create("threaded-probe", {});
+  EXPECT_EQ(seen.count("threads"), 0u);  // plain create passes the options as given
+  // Single-threaded segmenters get no threads option.
+  EXPECT_EQ(r.besidePipelineOptions("oracle", {}).count("threads"), 0u);
+  EXPECT_NO_THROW(r.createBesidePipeline("oracle", {}));
+  EXPECT_THROW(r.createBesidePipeline("no-such", {}), Error);
+}
+
+TEST(Oracle, RejectsABadSplatRadius) {
+  const SegmenterRegistry r = SegmenterRegistry::withBuiltins();
+  for (const char* bad : {"x", "3x", "-1", "65", "99999999999999"}) {
+    try {
+      r.create("oracle", {{"splat_radius", bad}});
+      FAIL() << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("splat_radius must be an integer"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(r.create("oracle", {{"splat_radius", "0"}, {"threads", "1"}}));
+}
 TEST(Oracle, ProjectsMovingLabelsOnly) {
   const KittiCalibration calib = simpleCalib();
   PointCloud scan;

@@ -131,6 +131,43 @@ TEST(PcdIo, BadFilesGiveOneLineErrorsNamingFileAndLine) {
   EXPECT_THAT(errorOf([&] { readPcd(dir.file("a.pcd")); }), HasSubstr("a.pcd:7: expected 3 values"));
 }
 
+TEST(PcdIo, BlankHeaderLinesHugeCountsAndLongNumbersAreErrorsNotCrashes) {
+  test::TempDir dir;
+  // A header line of blanks only is skipped (it once read the first word of an empty list).
+  test::writeFile(dir.file("b.pcd"), "VERSION 0.7\n   \t \nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  ASSERT_EQ(readPcd(dir.file("b.pcd")).cloud.size(), 1u);
+  // A bogus POINTS count: "truncated" with the file named, no allocation for it (bad_alloc
+  // before), also where points * stride would overflow 64 bits.
+  for (const char* points : {"100000000000", "1152921504606846976"}) {
+    test::writeFile(dir.file("p.pcd"), std::string("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS ") + points + "\nDATA binary\n0123");
+    EXPECT_THAT(errorOf([&] { readPcd(dir.file("p.pcd")); }), HasSubstr(dir.file("p.pcd") + ": binary data is truncated")) << points;
+    test::writeFile(dir.file("q.pcd"), std::string("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS ") + points + "\nDATA ascii\n1 2 3\n");
+    EXPECT_THAT(errorOf([&] { readPcd(dir.file("q.pcd")); }), HasSubstr("ascii data ends after 1 of")) << points;
+  }
+  // Numbers past 2^64 (stoull threw out_of_range without the file), a zero or huge COUNT,
+  // WIDTH x HEIGHT overflowing.
+  test::writeFile(dir.file("l.pcd"), "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 99999999999999999999999\nDATA ascii\n");
+  EXPECT_THAT(errorOf([&] { readPcd(dir.file("l.pcd")); }), HasSubstr("l.pcd:4: POINTS expects one integer"));
+  test::writeFile(dir.file("k.pcd"), "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 0 1\nPOINTS 1\nDATA ascii\n");
+  EXPECT_THAT(errorOf([&] { readPcd(dir.file("k.pcd")); }), HasSubstr("k.pcd:4: COUNT expects integers in [1, 1048576]"));
+  test::writeFile(dir.file("s.pcd"), "FIELDS x y z\nSIZE 4 4 99999999999\nTYPE F F F\nPOINTS 1\nDATA ascii\n");
+  EXPECT_THAT(errorOf([&] { readPcd(dir.file("s.pcd")); }), HasSubstr("s.pcd:2: SIZE expects integers"));
+  test::writeFile(dir.file("o.pcd"), "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 4294967296\nHEIGHT 4294967296\nDATA binary\n");
+  EXPECT_THAT(errorOf([&] { readPcd(dir.file("o.pcd")); }), HasSubstr("o.pcd: WIDTH x HEIGHT overflows"));
+}
+
+TEST(PlyIo, HugeVertexCountsAreTruncationErrors) {
+  test::TempDir dir;
+  for (const char* binary : {"binary_little_endian", "ascii"}) {
+    test::writeFile(dir.file("h.ply"), std::string("ply\nformat ") + binary +
+                                           " 1.0\nelement vertex 1152921504606846976\nproperty float x\nproperty float y\n"
+                                           "property float z\nend_header\n0 0 0\n");
+    const std::string e = errorOf([&] { readPly(dir.file("h.ply")); });
+    EXPECT_THAT(e, HasSubstr(dir.file("h.ply"))) << binary;
+    EXPECT_THAT(e, ::testing::AnyOf(HasSubstr("truncated"), HasSubstr("ascii data ends after 1 vertices"))) << binary;
+  }
+}
+
 TEST(PlyIo, BinaryRoundTripAndAsciiFiles) {
   test::TempDir dir;
   const PointCloud cloud = sampleCloud(100);

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <optional>
 
 namespace riw::synth {
@@ -122,6 +123,29 @@ FrameOutputs renderFrame(SceneRenderer& renderer, size_t frame, const SequenceOp
   return out;
 }
 
+namespace {
+/// Renders frame i and writes its scan, labels, image, mask and weather variants.
+void writeFrame(SceneRenderer& renderer, size_t i, const SequenceOptions& options, const WeatherHooks& hooks,
+                const std::string& lidar_weather, const std::vector<std::string>& variants, const std::string& seq) {
+  FrameOutputs f = renderFrame(renderer, i, options);
+  const Scene& scene = renderer.scene();
+  const std::string name = kitti::frameName(i);
+  if (options.write_lidar) {
+    if (!lidar_weather.empty()) hooks.degrade_lidar(lidar_weather, f.scan, hash3(scene.seed, 0xFA11ull, i));
+    kitti::writeVelodyne(seq + "/velodyne/" + name + ".bin", f.scan.cloud);
+    kitti::writeLabels(seq + "/labels/" + name + ".label", f.scan.cloud.label);
+  }
+  if (options.write_images) {
+    writeImageAtomic(seq + "/image_2/" + name + ".png", f.camera.bgr);
+    writeImageAtomic(seq + "/moving_masks_2/" + name + ".png", f.camera.moving_id);
+    for (const std::string& w : variants) {
+      const cv::Mat img = hooks.render_variant(w, renderer, i, f.camera);
+      writeImageAtomic(seq + "/image_2_" + w + "/" + name + ".png", img);
+    }
+  }
+}
+}  // namespace
+
 size_t writeSequence(const Scene& scene, const SequenceOptions& options, const WeatherHooks& hooks) {
   std::vector<std::string> variants;
   for (const std::string& w : options.weather) {
@@ -156,10 +180,20 @@ size_t writeSequence(const Scene& scene, const SequenceOptions& options, const W
     for (const std::string& w : variants) ensureDirectory(seq + "/image_2_" + w);
   }
   scene.calib.save(seq + "/calib.txt");
-  std::vector<double> times;
-  for (size_t i = 0; i < scene.frames; ++i) times.push_back(scene.frameTime(i));
-  kitti::writeTimes(seq + "/times.txt", times);
-  kitti::writePoses(options.out_dir + "/poses/" + options.sequence + ".txt", scene.kittiPoses());
+  const std::string times_path = seq + "/times.txt";
+  const std::string poses_path = options.out_dir + "/poses/" + options.sequence + ".txt";
+  // The first `frames` entries of times and poses, complete or as .partial.
+  auto writeTimesAndPoses = [&](size_t frames, const std::string& suffix) {
+    std::vector<double> times;
+    for (size_t i = 0; i < frames; ++i) times.push_back(scene.frameTime(i));
+    std::vector<SE3> poses = scene.kittiPoses();
+    poses.resize(frames);
+    kitti::writeTimes(times_path + suffix, times);
+    kitti::writePoses(poses_path + suffix, poses);
+  };
+  std::error_code ec;  // an earlier run's files are out of date
+  for (const std::string& p : {times_path, poses_path, times_path + ".partial", poses_path + ".partial"})
+    std::filesystem::remove(p, ec);
   const std::string json = sceneJson(scene);
   writeBytesAtomic(seq + "/scene.json", json.data(), json.size());
 
@@ -167,25 +201,24 @@ size_t writeSequence(const Scene& scene, const SequenceOptions& options, const W
   if (options.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(options.threads));
   SceneRenderer renderer(scene);
   Progress progress("synth " + options.sequence, scene.frames, options.progress);
-  for (size_t i = 0; i < scene.frames; ++i) {
-    FrameOutputs f = renderFrame(renderer, i, options);
-    const std::string name = kitti::frameName(i);
-    if (options.write_lidar) {
-      if (!lidar_weather.empty()) hooks.degrade_lidar(lidar_weather, f.scan, hash3(scene.seed, 0xFA11ull, i));
-      kitti::writeVelodyne(seq + "/velodyne/" + name + ".bin", f.scan.cloud);
-      kitti::writeLabels(seq + "/labels/" + name + ".label", f.scan.cloud.label);
-    }
-    if (options.write_images) {
-      writeImageAtomic(seq + "/image_2/" + name + ".png", f.camera.bgr);
-      writeImageAtomic(seq + "/moving_masks_2/" + name + ".png", f.camera.moving_id);
-      for (const std::string& w : variants) {
-        const cv::Mat img = hooks.render_variant(w, renderer, i, f.camera);
-        writeImageAtomic(seq + "/image_2_" + w + "/" + name + ".png", img);
-      }
+  size_t done = 0;
+  auto stopEarly = [&] {
+    progress.done();
+    writeTimesAndPoses(done, ".partial");
+    return done;
+  };
+  for (size_t i = 0; i < scene.frames; ++i, done = i) {
+    if (options.stop_requested && options.stop_requested()) return stopEarly();
+    try {
+      writeFrame(renderer, i, options, hooks, lidar_weather, variants, seq);
+    } catch (...) {
+      stopEarly();
+      throw;
     }
     progress.tick();
   }
   progress.done();
+  writeTimesAndPoses(scene.frames, "");
   return scene.frames;
 }
 

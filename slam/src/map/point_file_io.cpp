@@ -2,7 +2,9 @@
 #include <riw/core/error.hpp>
 #include <riw/slam/map/point_file_io.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -32,9 +34,19 @@ bool parseDouble(const std::string& s, double& v) {
 }
 
 bool parseSize(const std::string& s, size_t& v) {
-  if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos) return false;
+  // At most 19 digits: no overflow (stoull would throw out_of_range past 2^64).
+  if (s.empty() || s.size() > 19 || s.find_first_not_of("0123456789") != std::string::npos) return false;
   v = std::stoull(s);
   return true;
+}
+
+/// How many records of `stride` bytes the `available` bytes hold, without overflow.
+size_t recordsIn(size_t available, size_t stride) { return stride == 0 ? 0 : available / stride; }
+
+/// A reserve bound for n points that the file's bytes can actually hold (each point takes at
+/// least `min_bytes`), so a bogus count fails as "truncated" instead of allocating.
+size_t plausiblePoints(size_t n, size_t file_bytes, size_t min_bytes) {
+  return std::min(n, file_bytes / std::max<size_t>(1, min_bytes) + 1);
 }
 
 // Reads one little-endian scalar of PCD type (F/U/I) and byte size.
@@ -135,13 +147,15 @@ PcdFile readPcd(const std::string& path) {
       continue;
     }
     const std::vector<std::string> w = splitWords(line);
+    if (w.empty()) continue;  // blanks only
     const std::string& key = w[0];
     const std::vector<std::string> values(w.begin() + 1, w.end());
     auto ints = [&](std::vector<int>& out) {
       out.clear();
       for (const std::string& s : values) {
         size_t v = 0;
-        if (!parseSize(s, v)) throwFileError(path, lineno, key + " expects integers, found '" + s + "'");
+        if (!parseSize(s, v) || v == 0 || v > (1u << 20))
+          throwFileError(path, lineno, key + " expects integers in [1, 1048576], found '" + s + "'");
         out.push_back(static_cast<int>(v));
       }
     };
@@ -195,6 +209,8 @@ PcdFile readPcd(const std::string& path) {
     throwFileError(path, 0, "FIELDS, SIZE, TYPE and COUNT have different lengths");
   if (!have_points) {
     if (!have_width) throwFileError(path, 0, "header has neither POINTS nor WIDTH");
+    if (height != 0 && width > std::numeric_limits<size_t>::max() / height)
+      throwFileError(path, 0, "WIDTH x HEIGHT overflows");
     points = width * height;
   }
   int ix = -1, iy = -1, iz = -1, ii = -1;
@@ -215,12 +231,12 @@ PcdFile readPcd(const std::string& path) {
   }
   if (ix < 0 || iy < 0 || iz < 0) throwFileError(path, 0, "FIELDS lacks x, y or z");
   file.has_intensity = ii >= 0;
-  file.cloud.reserve(points);
+  const size_t available = data.size() - std::min(pos, data.size());
   if (encoding == "binary") {
-    const size_t need = points * stride;
-    if (data.size() - std::min(pos, data.size()) < need)
-      throwFileError(path, 0, "binary data is truncated: expected " + std::to_string(need) + " bytes for " +
-                                  std::to_string(points) + " points, found " + std::to_string(data.size() - pos));
+    if (recordsIn(available, stride) < points)
+      throwFileError(path, 0, "binary data is truncated: " + std::to_string(points) + " points of " + std::to_string(stride) +
+                                  " bytes announced, found " + std::to_string(available) + " bytes");
+    file.cloud.reserve(points);
     const char* base = data.data() + pos;
     for (size_t i = 0; i < points; ++i) {
       const char* row = base + i * stride;
@@ -232,6 +248,7 @@ PcdFile readPcd(const std::string& path) {
       addPoint(file.cloud, file.non_finite_dropped, x, y, z, in);
     }
   } else {
+    file.cloud.reserve(plausiblePoints(points, available, 2 * columns));  // "0 " per value at least
     size_t read = 0;
     while (read < points) {
       if (pos >= data.size())
@@ -360,11 +377,13 @@ PointCloud readPly(const std::string& path) {
   }
   if (ix < 0 || iy < 0 || iz < 0) throwFileError(path, 0, "vertex element lacks x, y or z");
   PointCloud cloud;
-  cloud.reserve(vertices);
   size_t dropped = 0;
+  const size_t available = data.size() - std::min(pos, data.size());
   if (binary) {
-    if (data.size() - std::min(pos, data.size()) < vertices * stride)
-      throwFileError(path, 0, "binary data is truncated: expected " + std::to_string(vertices * stride) + " bytes");
+    if (recordsIn(available, stride) < vertices)
+      throwFileError(path, 0, "binary data is truncated: " + std::to_string(vertices) + " vertices of " +
+                                  std::to_string(stride) + " bytes announced, found " + std::to_string(available) + " bytes");
+    cloud.reserve(vertices);
     for (size_t i = 0; i < vertices; ++i) {
       const char* row = data.data() + pos + i * stride;
       double x = 0, y = 0, z = 0, in = 0;
@@ -375,6 +394,7 @@ PointCloud readPly(const std::string& path) {
       addPoint(cloud, dropped, x, y, z, in);
     }
   } else {
+    cloud.reserve(plausiblePoints(vertices, available, 2 * names.size()));
     for (size_t i = 0; i < vertices;) {
       if (pos >= data.size()) throwFileError(path, lineno, "ascii data ends after " + std::to_string(i) + " vertices");
       const std::vector<std::string> w = splitWords(nextLine());

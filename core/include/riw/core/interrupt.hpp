@@ -1,7 +1,8 @@
 #pragma once
 // Clean stops on Ctrl-C / kill: while an InterruptGuard lives, SIGINT and SIGTERM only raise a
 // flag that long loops poll (interrupted()), so they can save what they computed and exit with
-// kInterruptedExitCode. The previous handlers come back when the guard ends. A signal is
+// kInterruptedExitCode; a second signal kills the process as if no guard were installed. The
+// previous handlers come back when the guard ends. A signal is
 // process-wide by nature, so the flag is the one piece of static state (an atomic, set only by
 // the handler); nothing else is shared.
 #include <memory>

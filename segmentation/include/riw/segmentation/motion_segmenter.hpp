@@ -38,14 +38,28 @@ class SegmenterRegistry {
  public:
   /// A registry with the built-in segmenters ("none", "oracle").
   static SegmenterRegistry withBuiltins();
-  void add(const std::string& name, SegmenterFactory factory);
+  /// `threaded`: the segmenter runs its own intra-op threads and takes a `threads` option
+  /// (LibTorch ones), so createBesidePipeline shares the cores with the pipeline.
+  void add(const std::string& name, SegmenterFactory factory, bool threaded = false);
   bool has(const std::string& name) const { return factories_.count(name) > 0; }
   std::vector<std::string> names() const;
   /// Throws riw::Error "unknown segmenter 'x' (known: ...)".
   std::unique_ptr<MotionSegmenter> create(const std::string& name, const SegmenterOptions& options = {}) const;
+  /// As create, for a segmenter that runs beside the pipeline (run, compare, benchmarks): a
+  /// threaded segmenter gets threads = half the cores (at least 1) unless `options` set
+  /// threads, so its intra-op threads and the pipeline's (tracking + LiDAR mapping, fusion) do
+  /// not oversubscribe the machine: with 2 LibTorch threads beside the pipeline on 2 cores,
+  /// OpenMP's spin-waiting made RiWNet 7x slower (4.4 s instead of 0.63 s a keyframe pair).
+  std::unique_ptr<MotionSegmenter> createBesidePipeline(const std::string& name, SegmenterOptions options) const;
+  /// The options createBesidePipeline passes to the factory.
+  SegmenterOptions besidePipelineOptions(const std::string& name, SegmenterOptions options) const;
 
  private:
-  std::map<std::string, SegmenterFactory> factories_;
+  struct Entry {
+    SegmenterFactory factory;
+    bool threaded = false;
+  };
+  std::map<std::string, Entry> factories_;
 };
 
 }  // namespace riw

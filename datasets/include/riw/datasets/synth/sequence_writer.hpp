@@ -44,13 +44,17 @@ struct SequenceOptions {
   Lighting lighting;                     // clear-weather light (sun from Scene::sun if unset)
   bool lighting_from_scene = true;       // use Lighting::fromDaylight(Scene::sun) for image_2
   bool shadows = true;                   // cast shadow rays for image_2
+  std::function<bool()> stop_requested;  // polled before each frame (Ctrl-C); may be empty
 };
 
 /// The names --weather accepts (besides "clear").
 const std::vector<std::string>& knownWeathers();
 
 /// Writes every frame of `scene`. Throws riw::Error for an unwritable directory or an unknown
-/// weather without a hook. Returns the number of frames written.
+/// weather without a hook. Returns the number of frames written. times.txt and poses/XX.txt
+/// are written last: a run stopped early (stop_requested, or an error while writing a frame)
+/// leaves times.txt.partial and poses/XX.txt.partial for the frames it finished instead, so a
+/// stopped sequence never looks complete.
 size_t writeSequence(const Scene& scene, const SequenceOptions& options, const WeatherHooks& hooks = {});
 
 /// The scene and every object's trajectory as JSON text (written as sequences/XX/scene.json).

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Reproduces the shipped model (segmentation/riwnet/models/default.pt) and its figures in the
+# README: training data, training, the Table-4-like scores per weather subset, an unseen seed,
+# real KITTI frames and the foggy-jam pipeline comparison.
+#
+#   bash segmentation/riwnet/models/reproduce_default.sh WORK_DIR [STEPS]   # all stages
+#   RIW_STAGES="eval" bash ... WORK_DIR                                      # only some
+#
+# Stages (RIW_STAGES, space separated; default all): data train eval kitti jam.
+# Training resumes WORK_DIR/default.ckpt when it exists (Ctrl-C and rerun). Needs ./build.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/../../.." && pwd)
+WORK=${1:?usage: reproduce_default.sh WORK_DIR [STEPS]}
+STEPS=${2:-$(sed -n 's/^ *steps: *\([0-9]*\).*/\1/p' "$ROOT/segmentation/riwnet/models/riwnet_default.yaml")}
+STAGES=${RIW_STAGES:-data train eval kitti jam}
+CLI="$ROOT/build/apps/riwslam"
+CONFIG="$ROOT/segmentation/riwnet/models/riwnet_default.yaml"
+KITTI=${RIW_KITTI_MINI:-$ROOT/../shared/data/kitti-mini/sequences}
+MODEL=${RIW_MODEL:-$WORK/default.pt}
+export OMP_WAIT_POLICY=passive   # LibTorch's idle threads would spin against the data loader
+mkdir -p "$WORK"
+has() { [[ " $STAGES " == *" $1 "* ]]; }
+
+if has data; then
+  # Training set: 7 scenes x 133 frames x 6 weathers (seed 1); unseen seed 2 for generalisation.
+  [[ -f "$WORK/seg_data_s1/dataset.json" ]] || "$CLI" synth-dataset --out "$WORK/seg_data_s1" --seed 1
+  [[ -f "$WORK/seg_data_s2/dataset.json" ]] || "$CLI" synth-dataset --out "$WORK/seg_data_s2" --seed 2 --scenes 3 --frames 60
+fi
+
+if has train; then
+  resume=()
+  [[ -f "$WORK/default.ckpt" ]] && resume=(--resume "$WORK/default.ckpt")
+  "$CLI" train --data "$WORK/seg_data_s1" --config "$CONFIG" --out "$WORK/default.pt" \
+    --checkpoint "$WORK/default.ckpt" --seed 1 --steps "$STEPS" "${resume[@]}"
+fi
+
+if has eval; then
+  "$CLI" segment-eval --model "$MODEL" --data "$WORK/seg_data_s1" --split test | tee "$WORK/eval_test.txt"
+  "$CLI" segment-eval --model "$MODEL" --data "$WORK/seg_data_s1" --split test --json > "$WORK/eval_test.json"
+  "$CLI" segment-eval --model "$MODEL" --data "$WORK/seg_data_s2" --split all | tee "$WORK/eval_unseen.txt"
+  "$CLI" segment-eval --model "$MODEL" --data "$WORK/seg_data_s2" --split all --json > "$WORK/eval_unseen.json"
+fi
+
+if has kitti; then
+  for seq in 01 05 07 08; do
+    "$CLI" segment-eval --model "$MODEL" --kitti "$KITTI/$seq" | tee "$WORK/eval_kitti_$seq.txt"
+    "$CLI" segment-eval --model "$MODEL" --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_$seq.json"
+    "$CLI" segment --model "$MODEL" --sequence "$KITTI/$seq" --out "$WORK/segment_kitti_$seq"
+  done
+fi
+
+if has jam; then
+  # The demo's sequence; masks taken a fixed lag late so the comparison repeats run to run.
+  [[ -d "$WORK/jam/sequences/00" ]] || "$CLI" synth --out "$WORK/jam" --sequence 00 --frames 300 --seed 7 --scenario jam --weather fog
+  printf 'deterministic_masks: true\n' > "$WORK/deterministic.yaml"
+  "$CLI" compare --sequence "$WORK/jam/sequences/00" --segmenters none,riwnet,oracle --image-variant image_2_fog \
+    --lengths 10,20,50 --config "$WORK/deterministic.yaml" --segmenter-option "riwnet:model=$MODEL" \
+    --no-progress --out "$WORK/jam_compare"
+  cat "$WORK/jam_compare/compare.txt"
+fi
