@@ -3,18 +3,35 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <initializer_list>
 #include <functional>
 #include <string>
 
 namespace riw::test {
 
-/// ../shared/data (real KITTI); tests that need it skip when it is absent.
+/// ../shared/data (real KITTI).
 inline std::string sharedData(const std::string& rel = "") {
   return std::string(RIW_SHARED_DATA_DIR) + (rel.empty() ? "" : "/" + rel);
 }
 inline bool haveSharedData() { return std::filesystem::exists(sharedData("kitti-mini")); }
-#define RIW_REQUIRE_SHARED_DATA() \
-  if (!::riw::test::haveSharedData()) GTEST_SKIP() << "no ../shared/data"
+/// The first of `rels` (paths under ../shared/data) that does not exist, or "".
+inline std::string missingSharedData(std::initializer_list<const char*> rels) {
+  for (const char* rel : rels)
+    if (!std::filesystem::exists(sharedData(rel))) return rel;
+  return "";
+}
+/// Guard of a real-data test, naming every folder or file it reads under ../shared/data. When
+/// one is missing while ../shared/data itself exists (as in CI) the test fails, so a run whose
+/// data did not arrive, or arrived in part, is red; without ../shared/data at all (a checkout
+/// elsewhere) the test skips.
+#define RIW_REQUIRE_DATA(...)                                                                                 \
+  do {                                                                                                        \
+    const std::string riw_missing_ = ::riw::test::missingSharedData({__VA_ARGS__});                           \
+    if (!riw_missing_.empty()) {                                                                              \
+      if (std::filesystem::exists(::riw::test::sharedData())) GTEST_FAIL() << "missing " << ::riw::test::sharedData(riw_missing_); \
+      GTEST_SKIP() << "no " << ::riw::test::sharedData(riw_missing_);                                         \
+    }                                                                                                         \
+  } while (0)
 
 /// A fresh empty directory under the system temp dir, removed on destruction.
 class TempDir {

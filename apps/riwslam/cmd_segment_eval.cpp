@@ -8,14 +8,22 @@
 //   riwslam segment-eval --model MODEL.pt --kitti SEQ_DIR [--json]
 //     real KITTI frames against SemanticKITTI labels projected into image_2
 //     (riw/segmentation/kitti_point_metrics.hpp).
-// The model runs as the registry's "riwnet" MotionSegmenter, so any other segmenter plugs in.
+//   riwslam segment-eval --labels DIR --kitti SEQ_DIR [--json]
+//     per-point moving labels (SemanticKITTI format, DIR/labels/NNNNNN.label or DIR/NNNNNN.label,
+//     e.g. autolabel's) against the sequence's labels: the SemanticKITTI-MOS IoU
+//     (riw/segmentation/moving_point_iou.hpp).
+// The model runs as the registry's "riwnet" MotionSegmenter; --segmenter NAME [--segmenter-option
+// KEY=VALUE ...] scores any other registered segmenter instead (oracle, torchscript, ...).
 #include <riw/core/error.hpp>
+#include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
+#include <riw/segmentation/moving_point_iou.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -29,7 +37,10 @@ namespace {
 
 struct SegmentEvalOptions {
   std::string model;
+  std::string segmenter;                       // instead of --model
+  std::vector<std::string> segmenter_options;  // KEY=VALUE
   std::string data, kitti;
+  std::string labels;  // predicted per-point labels to score against --kitti
   std::vector<std::string> subsets;  // empty = kDefaultSubsets
   std::string split = "test";
   bool json = false;
@@ -37,9 +48,14 @@ struct SegmentEvalOptions {
 
 const std::vector<std::string> kDefaultSubsets = {"clear", "fog", "rain", "illumination", "all"};
 
-std::unique_ptr<MotionSegmenter> makeModelSegmenter(const std::string& model) {
-  return makeSegmenterRegistry().create("riwnet", {{"model", model}});
+/// The scored segmenter: the registry's riwnet with --model, or --segmenter with its options.
+std::unique_ptr<MotionSegmenter> makeScoredSegmenter(const SegmentEvalOptions& o) {
+  if (!o.model.empty()) return makeSegmenterRegistry().create("riwnet", {{"model", o.model}});
+  return makeSegmenterRegistry().create(o.segmenter, parseSegmenterOptions(o.segmenter_options));
 }
+
+/// What the report calls the scored segmenter ("model" in the JSON).
+std::string scoredName(const SegmentEvalOptions& o) { return o.model.empty() ? o.segmenter : o.model; }
 
 std::vector<std::string> uniqueSubsets(const std::vector<std::string>& asked) {
   std::vector<std::string> out;
@@ -51,11 +67,11 @@ std::vector<std::string> uniqueSubsets(const std::vector<std::string>& asked) {
 int runDatasetEval(const SegmentEvalOptions& o) {
   const std::vector<std::string> subsets = uniqueSubsets(o.subsets);
   const ScoringInput input = subsetScoringInput(o.data, subsets, o.split);  // data errors before the model loads
-  auto segmenter = makeModelSegmenter(o.model);
+  auto segmenter = makeScoredSegmenter(o);
   const std::vector<InstanceMetrics> scores = scoreSegmenter(*segmenter, input);
   if (o.json) {
     nlohmann::ordered_json j;
-    j["model"] = o.model;
+    j["model"] = scoredName(o);
     j["subsets"] = nlohmann::ordered_json::object();
     for (size_t g = 0; g < subsets.size(); ++g) {
       const InstanceMetrics& m = scores[g];
@@ -66,7 +82,7 @@ int runDatasetEval(const SegmentEvalOptions& o) {
     std::cout << j.dump(2) << '\n';
   } else {
     std::printf("segment-eval: %s on %s (split %s); one-to-one Hungarian matching on mask IoU, IoU >= 0.5 = true positive\n",
-                o.model.c_str(), o.data.c_str(), o.split.c_str());
+                scoredName(o).c_str(), o.data.c_str(), o.split.c_str());
     std::printf("%-14s %8s %8s %8s %8s %8s %10s\n", "subset", "P (%)", "R (%)", "F (%)", "IoU (%)", "frames", "instances");
     for (size_t g = 0; g < subsets.size(); ++g) {
       const InstanceMetrics& m = scores[g];
@@ -83,12 +99,12 @@ int runKittiEval(const SegmentEvalOptions& o) {
   if (!seq.hasLabels())
     throwFileError(seq.directory() + "/labels", 0, "no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)");
   if (!seq.hasImages()) throwFileError(seq.directory() + "/image_2", 0, "no images (--kitti needs image_2/NNNNNN.png)");
-  auto segmenter = makeModelSegmenter(o.model);
+  auto segmenter = makeScoredSegmenter(o);
   const PointMetricConfig config;
   const PointMetricCounts c = scoreOnKittiLabels(*segmenter, seq, true, config);
   if (o.json) {
     nlohmann::ordered_json j;
-    j["model"] = o.model;
+    j["model"] = scoredName(o);
     j["subsets"]["kitti"] = {{"point_precision", 100.0 * c.pointPrecision()},
                              {"point_recall", 100.0 * c.pointRecall()},
                              {"instance_recall", 100.0 * c.instanceRecall()},
@@ -98,7 +114,7 @@ int runKittiEval(const SegmentEvalOptions& o) {
     std::cout << j.dump(2) << '\n';
   } else {
     std::printf("segment-eval: %s on KITTI %s (%zu frames), SemanticKITTI labels projected into image_2\n",
-                o.model.c_str(), seq.directory().c_str(), c.frames);
+                scoredName(o).c_str(), seq.directory().c_str(), c.frames);
     std::printf("point precision            %7.2f %%  (%zu of %zu labelled points inside masks are moving)\n",
                 100.0 * c.pointPrecision(), c.moving_in_masks, c.labelled_in_masks);
     std::printf("point recall               %7.2f %%  (%zu of %zu moving points inside masks)\n", 100.0 * c.pointRecall(),
@@ -113,6 +129,40 @@ int runKittiEval(const SegmentEvalOptions& o) {
   return 0;
 }
 
+int runLabelsEval(const SegmentEvalOptions& o) {
+  const KittiSequence seq = KittiSequence::open(o.kitti, "", false);
+  if (!seq.hasLabels())
+    throwFileError(seq.directory() + "/labels", 0, "no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)");
+  const std::string dir = std::filesystem::is_directory(o.labels + "/labels") ? o.labels + "/labels" : o.labels;
+  if (!std::filesystem::is_directory(dir)) throwFileError(o.labels, 0, "no such folder of predicted labels");
+  MovingPointCounts c;
+  for (size_t i = 0; i < seq.size(); ++i) {
+    const std::vector<uint32_t> truth = kitti::readLabels(seq.labelPath(i));
+    const std::string predicted_path = dir + "/" + kitti::frameName(i) + ".label";
+    if (!std::filesystem::exists(predicted_path)) throwFileError(predicted_path, 0, "missing predicted labels of this frame");
+    const std::vector<uint32_t> predicted = kitti::readLabels(predicted_path);
+    if (predicted.size() != truth.size())
+      throwFileError(predicted_path, 0, std::to_string(predicted.size()) + " labels for the " + std::to_string(truth.size()) +
+                                            " points of " + seq.labelPath(i));
+    c += countMovingPoints(truth, movingFlags(predicted));
+  }
+  if (o.json) {
+    nlohmann::ordered_json j;
+    j["model"] = o.labels;
+    j["subsets"]["kitti"] = {{"moving_iou", 100.0 * c.iou()},      {"true_positives", c.true_positives},
+                             {"false_positives", c.false_positives}, {"false_negatives", c.false_negatives},
+                             {"frames", c.frames},                   {"scored_points", c.scored}};
+    std::cout << j.dump(2) << '\n';
+  } else {
+    std::printf("segment-eval: labels %s on KITTI %s (%zu frames), SemanticKITTI-MOS moving-point IoU\n", o.labels.c_str(),
+                seq.directory().c_str(), c.frames);
+    std::printf("moving IoU  %7.2f %%  (TP %zu, FP %zu, FN %zu of %zu scored points)\n", 100.0 * c.iou(), c.true_positives,
+                c.false_positives, c.false_negatives, c.scored);
+  }
+  std::fflush(stdout);
+  return 0;
+}
+
 }  // namespace
 
 Command addSegmentEvalCommand(CLI::App& root) {
@@ -121,7 +171,18 @@ Command addSegmentEvalCommand(CLI::App& root) {
   c.cli = root.add_subcommand("segment-eval",
                               "Score a RiWNet model: P / R / F / mask IoU per weather subset of a segmentation "
                               "dataset (Hungarian matching, IoU >= 0.5), or point metrics on a labelled KITTI sequence");
-  c.cli->add_option("--model", opt->model, "RiWNet model file, or 'default' for the shipped model")->required();
+  auto* model = c.cli->add_option("--model", opt->model, "RiWNet model file, or 'default' for the shipped model");
+  auto* segmenter = c.cli->add_option("--segmenter", opt->segmenter,
+                                      "Score this registered segmenter instead of a model (oracle, torchscript, ...)");
+  auto* segmenter_option = c.cli->add_option("--segmenter-option", opt->segmenter_options,
+                                             "KEY=VALUE for --segmenter (repeatable, e.g. model=net.pt)");
+  auto* labels = c.cli->add_option("--labels", opt->labels,
+                                   "Score per-point moving labels (DIR/labels/NNNNNN.label, SemanticKITTI format) "
+                                   "against --kitti's labels: moving-point IoU");
+  model->excludes(segmenter);
+  segmenter_option->needs(segmenter);
+  labels->excludes(model);
+  labels->excludes(segmenter);
   auto* data = c.cli->add_option("--data", opt->data,
                                  "Segmentation dataset root (synth-dataset output, Virtual KITTI 2, or KITTI sequences "
                                  "with moving_masks_2/)");
@@ -134,10 +195,18 @@ Command addSegmentEvalCommand(CLI::App& root) {
   data->excludes(kitti);
   subset->needs(data);
   split->needs(data);
-  c.cli->parse_complete_callback([data, kitti] {
+  c.cli->parse_complete_callback([data, kitti, model, segmenter, labels] {
     if (data->count() == 0 && kitti->count() == 0) throw CLI::RequiredError("--data or --kitti");
+    if (labels->count() > 0) {
+      if (kitti->count() == 0) throw CLI::RequiredError("--kitti (with --labels)");
+      return;
+    }
+    if (model->count() == 0 && segmenter->count() == 0) throw CLI::RequiredError("--model, --segmenter or --labels");
   });
-  c.run = [opt] { return opt->kitti.empty() ? runDatasetEval(*opt) : runKittiEval(*opt); };
+  c.run = [opt] {
+    if (!opt->labels.empty()) return runLabelsEval(*opt);
+    return opt->kitti.empty() ? runDatasetEval(*opt) : runKittiEval(*opt);
+  };
   return c;
 }
 

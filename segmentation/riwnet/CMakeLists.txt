@@ -7,3 +7,5 @@ riw_library(riwnet
   PUBLIC_DEPS riw::segmentation riw::datasets ${TORCH_LIBRARIES})
 # `model=default` of the riwnet segmenter: the model committed with the sources.
 target_compile_definitions(riw_riwnet PRIVATE RIW_RIWNET_DEFAULT_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/default.pt")
+# LibTorch's headers dominate the build (about 20 s of parsing per source file): parse them once.
+target_precompile_headers(riw_riwnet PRIVATE <torch/torch.h>)

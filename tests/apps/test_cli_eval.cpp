@@ -145,7 +145,7 @@ TEST_F(CliEval, ShortSequencesUseShorterSegmentLengths) {
 }
 
 TEST_F(CliEval, RealGroundTruthAgainstItselfIsZero) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   const std::string real = test::sharedData("kitti-gt-poses/poses/07.txt");
   const auto r = runCli("eval --gt " + real + " --est " + real + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;

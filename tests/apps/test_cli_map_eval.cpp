@@ -174,7 +174,7 @@ TEST(CliMapEval, BadInputNamesTheFile) {
 }
 
 TEST(CliMapEval, RealKittiMiniScansScoredAgainstThemselves) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07", "kitti-mini/poses/07.txt");
   // The labelled scans of frames 0-1 exported as a map and scored against the same frames: all
   // static and all moving points are kept (SA 100 %, DA 0 %).
   TempDir tmp;

@@ -9,7 +9,7 @@ namespace {
 using riw::test::runCli;
 
 TEST(CliScanStats, ReportsGroundShareAndRoughnessOfRealScans) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07");
   const auto r = runCli("scan-stats --sequence " + riw::test::sharedData("kitti-mini/sequences/07") + " --frames 2 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);

@@ -3,6 +3,7 @@
 // LibTorch: the data is checked before the model loads. Round trips with a model are in
 // tests/riwnet/test_segment_cli.cpp.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -58,9 +59,97 @@ TEST(SegmentEvalCli, KittiSequenceWithoutLabelsIsOneLineNamingTheLabels) {
   EXPECT_EQ(r.err, "error: " + seq + "/labels: no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)\n");
 }
 
+TEST(SegmentEvalCli, AnyRegisteredSegmenterIsScored) {
+  TempDir dir;
+  test::writeTinySegmentationDataset(dir.file("data"));
+  // The oracle returns the dataset's own masks: every instance found with IoU 1.
+  auto r = runCli("segment-eval --segmenter oracle --data " + dir.file("data") + " --split all --subset all --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["model"], "oracle");
+  const auto& all = j["subsets"]["all"];
+  ASSERT_GT(all["instances"].get<size_t>(), 0u);
+  EXPECT_DOUBLE_EQ(all["precision"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(all["recall"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(all["f_measure"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(all["iou"].get<double>(), 100.0);
+  // "none" predicts nothing: no instance found.
+  r = runCli("segment-eval --segmenter none --data " + dir.file("data") + " --split all --subset all --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_DOUBLE_EQ(j["subsets"]["all"]["recall"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j["subsets"]["all"]["f_measure"].get<double>(), 0.0);
+  // Options reach the segmenter; a bad one is its one-line error.
+  r = runCli("segment-eval --segmenter oracle --segmenter-option splat_radius=x --data " + dir.file("data"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("splat_radius must be an integer"), std::string::npos) << r.err;
+  r = runCli("segment-eval --segmenter no-such --data " + dir.file("data"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("unknown segmenter 'no-such'"), std::string::npos) << r.err;
+}
+
+TEST(SegmentEvalCli, OracleOnRealKittiReachesTheLabelCeiling) {
+  const std::string seq = test::sharedData("kitti-mini/sequences/07");
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07/labels");
+  const auto r = runCli("segment-eval --segmenter oracle --kitti " + seq + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto k = nlohmann::json::parse(r.out)["subsets"]["kitti"];
+  // Every moving point is inside the oracle's splats, so recall is 1; precision is the share of
+  // moving points among the labelled points the 6-pixel discs cover (README: 64 % on 07).
+  EXPECT_DOUBLE_EQ(k["point_recall"].get<double>(), 100.0);
+  EXPECT_DOUBLE_EQ(k["instance_recall"].get<double>(), 100.0);
+  EXPECT_GT(k["point_precision"].get<double>(), 55.0);
+  EXPECT_LT(k["point_precision"].get<double>(), 75.0);
+  EXPECT_EQ(k["frames"].get<size_t>(), 10u);
+}
+
+TEST(SegmentEvalCli, PredictedLabelsGetTheMovingPointIou) {
+  const std::string seq = test::sharedData("kitti-mini/sequences/07");
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07/labels");
+  TempDir dir;
+  namespace fs = std::filesystem;
+  // The truth itself, in DIR/labels/ (autolabel's layout): IoU 100.
+  fs::create_directories(dir.file("same"));
+  fs::copy(seq + "/labels", dir.file("same/labels"), fs::copy_options::recursive);
+  auto r = runCli("segment-eval --labels " + dir.file("same") + " --kitti " + seq + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto k = nlohmann::json::parse(r.out)["subsets"]["kitti"];
+  EXPECT_DOUBLE_EQ(k["moving_iou"].get<double>(), 100.0);
+  EXPECT_GT(k["true_positives"].get<size_t>(), 0u);
+  EXPECT_EQ(k["false_positives"].get<size_t>(), 0u);
+  EXPECT_EQ(k["frames"].get<size_t>(), 10u);
+  // All static, in a flat folder: every moving point is a false negative, IoU 0.
+  fs::create_directories(dir.file("static"));
+  for (const auto& e : fs::directory_iterator(seq + "/labels")) {
+    const size_t n = static_cast<size_t>(fs::file_size(e.path())) / 4;
+    const std::vector<uint32_t> road(n, 40u);
+    std::ofstream(dir.file("static/" + e.path().filename().string()), std::ios::binary)
+        .write(reinterpret_cast<const char*>(road.data()), static_cast<std::streamsize>(4 * n));
+  }
+  r = runCli("segment-eval --labels " + dir.file("static") + " --kitti " + seq + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  k = nlohmann::json::parse(r.out)["subsets"]["kitti"];
+  EXPECT_DOUBLE_EQ(k["moving_iou"].get<double>(), 0.0);
+  EXPECT_EQ(k["false_negatives"].get<size_t>(), nlohmann::json::parse(runCli("segment-eval --labels " + dir.file("same") +
+                                                                             " --kitti " + seq + " --json").out)["subsets"]["kitti"]["true_positives"].get<size_t>());
+  // A label file of the wrong length and a missing one: one line naming the file.
+  test::writeFile(dir.file("static/000003.label"), "abcd");
+  r = runCli("segment-eval --labels " + dir.file("static") + " --kitti " + seq);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(dir.file("static/000003.label") + ": 1 labels for the"), std::string::npos) << r.err;
+  fs::remove(dir.file("static/000003.label"));
+  r = runCli("segment-eval --labels " + dir.file("static") + " --kitti " + seq);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(dir.file("static/000003.label") + ": missing predicted labels"), std::string::npos) << r.err;
+  EXPECT_EQ(runCli("segment-eval --labels " + dir.file("same") + " --data x").exit_code, 2);  // --labels needs --kitti
+}
+
 TEST(SegmentEvalCli, UsageErrorsExitTwo) {
   EXPECT_EQ(runCli("segment-eval --model m.pt").exit_code, 2);                     // neither --data nor --kitti
   EXPECT_EQ(runCli("segment-eval --model m.pt --data a --kitti b").exit_code, 2);  // both
+  EXPECT_EQ(runCli("segment-eval --data a").exit_code, 2);                         // neither --model nor --segmenter
+  EXPECT_EQ(runCli("segment-eval --model m.pt --segmenter oracle --data a").exit_code, 2);  // both
+  EXPECT_EQ(runCli("segment-eval --segmenter-option k=v --model m.pt --data a").exit_code, 2);  // option without --segmenter
 }
 
 TEST(SegmentInputCli, MissingImageVariantIsOneLineNamingTheFolder) {

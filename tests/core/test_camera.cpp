@@ -14,16 +14,26 @@ namespace {
 using ::testing::HasSubstr;
 using test::TempDir;
 
-std::string calib07() { return test::sharedData("kitti-mini/sequences/07/calib.txt"); }
+// The sequence-07 calibration's P2 and Tr (as in kitti-mini/sequences/07/calib.txt), written by
+// the test itself so that it needs no real data; P0, P1, P3 are P2 without its offset.
+std::string calib07(const TempDir& dir) {
+  const std::string p = "707.0912 0 601.8873 0 0 707.0912 183.1104 0 0 0 1 0";
+  test::writeFile(dir.file("calib.txt"),
+                  "P0: " + p + "\nP1: " + p + "\nP2: 707.0912 0 601.8873 46.88783 0 707.0912 183.1104 0.1178601 0 0 1 0.006203223\n"
+                  "P3: " + p + "\nTr: -1.857739385241e-03 -9.999659513510e-01 -8.039975204516e-03 -4.784029760483e-03 "
+                  "-6.481465826011e-03 8.051860151134e-03 -9.999466081774e-01 -7.337429464231e-02 "
+                  "9.999773098287e-01 -1.805528627661e-03 -6.496203536139e-03 -3.339968064433e-01\n");
+  return dir.file("calib.txt");
+}
 
-// The real sequence-07 calibration (kitti-mini/sequences/07/calib.txt):
+// The sequence-07 calibration:
 //   P2: 707.0912 0 601.8873 46.88783 | 0 707.0912 183.1104 0.1178601 | 0 0 1 0.006203223
 //   Tr: -1.857739385241e-03 -9.999659513510e-01 -8.039975204516e-03 -4.784029760483e-03
 //       -6.481465826011e-03  8.051860151134e-03 -9.999466081774e-01 -7.337429464231e-02
 //        9.999773098287e-01 -1.805528627661e-03 -6.496203536139e-03 -3.339968064433e-01
 TEST(KittiCalibration, ProjectsVelodynePointsAsComputedByHand) {
-  RIW_REQUIRE_SHARED_DATA();
-  const KittiCalibration calib = KittiCalibration::load(calib07());
+  const TempDir dir;
+  const KittiCalibration calib = KittiCalibration::load(calib07(dir));
 
   // Point A, velodyne (10, 2, -1): camera 0 = Tr * [p; 1]
   //   x = -0.01857739385 - 1.99993190270 + 0.00803997520 - 0.00478402976 = -2.015253351110
@@ -53,8 +63,8 @@ TEST(KittiCalibration, ProjectsVelodynePointsAsComputedByHand) {
 }
 
 TEST(KittiCalibration, CameraTwoOffsetIsKInverseTimesFourthColumn) {
-  RIW_REQUIRE_SHARED_DATA();
-  const KittiCalibration calib = KittiCalibration::load(calib07());
+  const TempDir dir;
+  const KittiCalibration calib = KittiCalibration::load(calib07(dir));
   // t = K^-1 P2[:,3]: tz = 0.006203223; tx = (46.88783 - 601.8873 * tz) / 707.0912 = 0.060985...
   const Eigen::Vector3d t = calib.T_cam_cam0(2).translation();
   EXPECT_NEAR(t.z(), 0.006203223, 1e-12);
@@ -67,8 +77,8 @@ TEST(KittiCalibration, CameraTwoOffsetIsKInverseTimesFourthColumn) {
 }
 
 TEST(KittiCalibration, BackProjectionInvertsProjection) {
-  RIW_REQUIRE_SHARED_DATA();
-  const KittiCalibration calib = KittiCalibration::load(calib07());
+  const TempDir dir;
+  const KittiCalibration calib = KittiCalibration::load(calib07(dir));
   const PinholeCamera cam = calib.camera(2, 1226, 370);
   for (const Eigen::Vector3d& p_velo : {Eigen::Vector3d(10, 2, -1), Eigen::Vector3d(20, -3, 0.5),
                                        Eigen::Vector3d(7.5, 0.3, -1.6)}) {

@@ -23,7 +23,7 @@ struct MiniSequence {
 class KittiMini : public ::testing::TestWithParam<MiniSequence> {};
 
 TEST_P(KittiMini, ScansLabelsImagesAndPosesLoad) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const MiniSequence& m = GetParam();
   const KittiSequence seq = KittiSequence::open(test::sharedData(std::string("kitti-mini/sequences/") + m.name));
   ASSERT_EQ(seq.size(), 10u);
@@ -71,7 +71,7 @@ INSTANTIATE_TEST_SUITE_P(Real, KittiMini,
                          [](const auto& info) { return std::string("seq") + info.param.name; });
 
 TEST(KittiMiniProjection, ForwardPointsLandInImage2) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   // The velodyne sits ~0.27 m behind camera 0; points 8-40 m ahead within +-20 deg project into
   // image_2 with P2 * Tr (the HDL-64E covers ~+2..-25 deg, the camera ~+-13 deg vertically).
   const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/07"));

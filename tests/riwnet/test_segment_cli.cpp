@@ -134,7 +134,7 @@ TEST_F(SegmentCli, SegmentWritesAMaskAndAnOverlayPerFrame) {
 }
 
 TEST_F(SegmentCli, KittiPointMetricsOnRealFrames) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07");
   const auto r = runCli("segment-eval --model " + model() + " --kitti " + ::riw::test::sharedData("kitti-mini/sequences/07") +
                         " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -32,7 +32,7 @@ RpeResult runAndEvaluate(const std::string& seq, const std::string& extra, nlohm
 }
 
 TEST(LidarKitti, HighwaySequence01FrameToFrameRpeBelow5cm) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   nlohmann::json report;
   const RpeResult rpe = runAndEvaluate("01", "", &report);
   std::printf("kitti-mini 01: frame-to-frame RPE %.2f cm, %.3f deg\n", 100 * rpe.trans_rmse_m, rpe.rot_rmse_deg);
@@ -51,7 +51,7 @@ TEST(LidarKitti, HighwaySequence01FrameToFrameRpeBelow5cm) {
 }
 
 TEST(LidarKitti, UrbanSequence07FrameToFrameRpeBelow2_7cm) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const RpeResult rpe = runAndEvaluate("07", "");
   std::printf("kitti-mini 07: frame-to-frame RPE %.2f cm, %.3f deg\n", 100 * rpe.trans_rmse_m, rpe.rot_rmse_deg);
   EXPECT_LT(rpe.trans_rmse_m, 0.027);
@@ -59,7 +59,7 @@ TEST(LidarKitti, UrbanSequence07FrameToFrameRpeBelow2_7cm) {
 }
 
 TEST(LidarKitti, OracleSegmenterDropsMovingPointsAndKeepsAccuracy) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   nlohmann::json report;
   const RpeResult rpe = runAndEvaluate("07", "--segmenter oracle", &report);
   std::printf("kitti-mini 07 oracle: frame-to-frame RPE %.2f cm\n", 100 * rpe.trans_rmse_m);
@@ -85,7 +85,7 @@ struct SmallSequence {
 };
 
 TEST(LidarKitti, TruncatedScanStopsTheRunAndKeepsThePartialPoses) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   SmallSequence seq;
   fs::resize_file(seq.scan(2), 16 * 1000 + 7);  // not a multiple of 16 bytes
   const std::string out = seq.root.file("out/poses.txt");
@@ -98,7 +98,7 @@ TEST(LidarKitti, TruncatedScanStopsTheRunAndKeepsThePartialPoses) {
 }
 
 TEST(LidarKitti, SkipBadFramesPredictsThemAndGoesOn) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   SmallSequence seq;
   fs::resize_file(seq.scan(2), 16 * 1000 + 7);
   test::writeFile(seq.scan(1), "");  // an empty scan: a warning, not an error
@@ -118,7 +118,7 @@ TEST(LidarKitti, SkipBadFramesPredictsThemAndGoesOn) {
 }
 
 TEST(LidarKitti, RunRejectsBadOptions) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   test::TempDir tmp;
   const std::string base = "run --sequence " + mini("sequences/07") + " --out " + tmp.file("p.txt") + " --no-progress";
   auto r = test::runCli(base + " --mode lidar --frames 5:3");

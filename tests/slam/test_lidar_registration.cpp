@@ -29,7 +29,7 @@ PointCloud transformed(const PointCloud& cloud, const SE3& T) {
 }
 
 TEST(LidarRegistration, RealScanRegisteredToItselfUnderAKnownTransform) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07/velodyne");
   const PointCloud scan = kitti::readVelodyne(test::sharedData("kitti-mini/sequences/07/velodyne/000000.bin"));
   // The sensor moved by T: the same world seen from T has points T^-1 p.
   const SE3 T = pose(1.2, -0.3, 0.05, 0.3, -0.4, 4.0);

@@ -75,7 +75,7 @@ StageScores runSequence(const std::string& name) {
 }
 
 TEST(KittiMiniMaps, OracleMasksClustersAndOctomapRemoveTheMovingCars) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   for (const std::string name : {"07", "01"}) {
     const StageScores s = runSequence(name);
     EXPECT_GE(s.none.sa, 0.99999) << name;  // the accumulated map holds every voxel (float rounding aside)

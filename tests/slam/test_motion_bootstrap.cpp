@@ -31,7 +31,7 @@ TwoFrames load() {
 }
 
 TEST(MotionBootstrap, LidarCandidatesContainTheTrueMotion) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/poses/01.txt");
   const TwoFrames t = load();
   const std::vector<BootstrapCandidate> c = lidarBootstrapCandidates(lidar::LidarOdometryConfig{}, t.f0.scan, t.f1.scan);
   ASSERT_FALSE(c.empty());
@@ -47,7 +47,7 @@ TEST(MotionBootstrap, LidarCandidatesContainTheTrueMotion) {
 }
 
 TEST(MotionBootstrap, TheCameraPrefersTheTrueMotionToAWrongOne) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/poses/01.txt");
   const TwoFrames t = load();
   visual::DirectTracker tracker = visual::DirectTracker::forKitti(t.calib, t.f0.image.size());
   const SE3 T_velo_cam = t.calib.T_cam_velo(2).inverse();

@@ -51,7 +51,7 @@ std::vector<SE3> groundTruth(const std::string& seq_name) {
 }
 
 TEST(Pipeline, VisualLidarOnRealUrbanFramesStaysWithinAFewMillimetresPerFrame) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const RunResult r = runOn("07", nullptr);
   ASSERT_EQ(r.poses.size(), 10u);
   const RpeResult rpe = relativePoseErrorFrames(groundTruth("07"), r.poses);
@@ -63,7 +63,7 @@ TEST(Pipeline, VisualLidarOnRealUrbanFramesStaysWithinAFewMillimetresPerFrame) {
 }
 
 TEST(Pipeline, OracleMasksRemoveMovingCarsOnTheHighwayWithoutHurtingTracking) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const RunResult none = runOn("01", nullptr);
   const RunResult oracle = runOn("01", std::make_unique<OracleSegmenter>());
   const std::vector<SE3> gt = groundTruth("01");
@@ -105,7 +105,7 @@ class SlowOracle : public MotionSegmenter {
 // On 07 the keyframes stay good references, so masks are taken when ready: without
 // deterministic_masks the slow oracle's poses differ from frame 8 on.
 TEST(Pipeline, DeterministicMasksMakeTheResultIndependentOfTheSegmentersSpeed) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   PipelineConfig config;
   config.deterministic_masks = true;
   const RunResult fast = runOn("07", std::make_unique<OracleSegmenter>(), PipelineMode::kVisualLidar, config);
@@ -123,7 +123,7 @@ TEST(Pipeline, DeterministicMasksMakeTheResultIndependentOfTheSegmentersSpeed) {
 }
 
 TEST(Pipeline, LidarModeRunsLidarOdometryOnEveryFrame) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const RunResult r = runOn("07", nullptr, PipelineMode::kLidar);
   ASSERT_EQ(r.poses.size(), 10u);
   EXPECT_LT(relativePoseErrorFrames(groundTruth("07"), r.poses).trans_rmse_m, 0.027);

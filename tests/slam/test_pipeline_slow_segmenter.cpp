@@ -50,7 +50,7 @@ PipelineConfig everyFrameAKeyframe(SegmentationPolicy policy) {
 }
 
 TEST(PipelineSlowSegmenter, AsyncTrackingNeverWaitsForAStuckSegmenterWhichThenTakesTheNewestKeyframe) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01");
   const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
   std::vector<PipelineFrame> frames = loadFrames();
   GatedSegmenter::Gate gate;
@@ -91,7 +91,7 @@ TEST(PipelineSlowSegmenter, AsyncTrackingNeverWaitsForAStuckSegmenterWhichThenTa
 }
 
 TEST(PipelineSlowSegmenter, AsyncRefinesKeyframesWithoutMasksOnceTheyAreMaxMaskLagFramesLate) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01");
   const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
   std::vector<PipelineFrame> frames = loadFrames();
   GatedSegmenter::Gate gate;
@@ -120,7 +120,7 @@ TEST(PipelineSlowSegmenter, AsyncRefinesKeyframesWithoutMasksOnceTheyAreMaxMaskL
 }
 
 TEST(PipelineSlowSegmenter, WaitPolicyWaitsForTheMasksOfEveryKeyframe) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01");
   const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
   std::vector<PipelineFrame> frames = loadFrames();
   GatedSegmenter::Gate gate;

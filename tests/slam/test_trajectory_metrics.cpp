@@ -85,7 +85,7 @@ TEST(TrajectoryDistances, StraightLineAndSegmentEnds) {
 }
 
 TEST(TrajectoryDistances, BinarySearchMatchesDevkitLinearScanOnRealGroundTruth) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   const Trajectory gt = loadGt("00");
   const std::vector<RefSegment> ref = referenceSegments(gt);
   const KittiMetricResult r = kittiOdometryMetric(gt, gt);
@@ -200,7 +200,7 @@ TEST(KittiMetric, RejectsMismatchedOrNonFiniteInput) {
 // --- KITTI devkit metric on the real ground truth ----------------------------------------------
 
 TEST(KittiMetricRealGt, GroundTruthAgainstItselfIsZeroOnAllSequences) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   const int expected_frames[] = {4541, 1101, 4661, 801, 271, 2761, 1101, 1101, 4071, 1591, 1201};
   for (int seq = 0; seq <= 10; ++seq) {
     char name[8];
@@ -228,7 +228,7 @@ TEST(KittiMetricRealGt, GroundTruthAgainstItselfIsZeroOnAllSequences) {
 // one frame step; on the urban loops of 00 and 07, which bring long segments nearly back to
 // their start, it is far shorter: about 0.62% instead of 1%.
 TEST(KittiMetricRealGt, ScaledTranslationsGiveOnePercentOfTheChordOverLength) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   for (const char* seq : {"07", "00"}) {
     const Trajectory gt = loadGt(seq);
     const std::vector<RefSegment> segs = referenceSegments(gt);
@@ -245,7 +245,7 @@ TEST(KittiMetricRealGt, ScaledTranslationsGiveOnePercentOfTheChordOverLength) {
 
 // A different world frame, est_i = T G_i: inv(T G_a) T G_b = inv(G_a) G_b, so the metric is 0.
 TEST(KittiMetricRealGt, ChangeOfWorldFrameIsInvisible) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   const Trajectory gt = loadGt("07");
   const SE3 T = SE3::exp((Vector6d() << 120.0, -4.0, 33.0, 0.2, -1.1, 0.4).finished());
   Trajectory est;
@@ -273,7 +273,7 @@ PoseMatrices readRawMatrices(const std::string& path) {
 // The SE3 path re-orthonormalises the %e-rounded rotations; the raw-matrix path does what the
 // devkit does. On a perturbed real trajectory both agree far below the printed precision.
 TEST(KittiMetricRealGt, RawMatrixPathAgreesWithSE3Path) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   const std::string path = sharedData("kitti-gt-poses/poses/07.txt");
   const PoseMatrices raw = readRawMatrices(path);
   const Trajectory gt = kitti::readPoses(path);
@@ -300,7 +300,7 @@ TEST(KittiMetricRealGt, RawMatrixPathAgreesWithSE3Path) {
 // est_{i+1} = est_i (inv(G_i) G_{i+1}) D for a fixed D: every frame-to-frame error is
 // (inv(G_i) G_{i+1})^-1 (inv(G_i) G_{i+1}) D = D, so the RMSEs are |t(D)| and angle(D).
 TEST(Rpe, FrameToFrameRecoversAConstantMotionOffset) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   const Trajectory gt = loadGt("07");
   const SE3 D = SE3::exp((Vector6d() << 0.02, -0.01, 0.05, 0.3 * kDeg, -0.2 * kDeg, 0.1 * kDeg).finished());
   Trajectory est{gt.front()};
@@ -408,7 +408,7 @@ TEST(Ate, ScaledSquareHasClosedFormRigidResidual) {
 }
 
 TEST(Ate, RealTrajectoryInAnotherFrameAndScale) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-gt-poses/poses");
   const Trajectory gt = loadGt("07");
   const SE3 T = SE3::exp((Vector6d() << 120.0, -4.0, 33.0, 0.2, -1.1, 0.4).finished());
   Trajectory rigid, similar;

@@ -96,7 +96,7 @@ PairErrors trackPairs(const SequenceData& d, const DirectTrackerConfig& cfg, boo
 // accuracy (data README: ICP moves the GT motions by < 1 cm on 07, 1-4 cm on 01).
 TEST(VisualKitti, TracksSequence07AgainstGroundTruth) {
   // Urban, 9-16 cm per frame. Measured: mean 4.4 mm, max 5.1 mm; mean 0.008 deg, max 0.017 deg.
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const PairErrors e = trackPairs(load("07"), {});
   EXPECT_LT(e.mean_t, 0.007);
   EXPECT_LT(e.max_t, 0.01);
@@ -106,7 +106,7 @@ TEST(VisualKitti, TracksSequence07AgainstGroundTruth) {
 TEST(VisualKitti, TracksSequence01AgainstGroundTruth) {
   // Highway, 1 m per frame; the first pair starts from identity (no velocity yet), the 5-level
   // pyramid still converges. Measured: mean 1.16 cm, max 1.38 cm; mean 0.047 deg, max 0.079.
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const PairErrors e = trackPairs(load("01"), {});
   EXPECT_LT(e.mean_t, 0.02);
   EXPECT_LT(e.max_t, 0.025);
@@ -117,7 +117,7 @@ TEST(VisualKitti, MovingCarMasksOn01) {
   // 01 has 6 moving cars; the dilated masks of their labelled LiDAR points keep the sampler off
   // them (checked per point in trackPairs). On these frames the cars are few and the robust
   // loss already copes, so the mask must simply not hurt.
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const SequenceData d = load("01");
   int masked_pixels = 0;
   for (size_t i = 0; i + 1 < d.frames.size(); ++i) masked_pixels += cv::countNonZero(movingMask(d, i, 10));
@@ -130,7 +130,7 @@ TEST(VisualKitti, MovingCarMasksOn01) {
 TEST(VisualKitti, SlidingWindowOnRealKeyframes) {
   // Keyframes 3, 5, 7 with ground-truth poses (as LiDAR mapping would refine them), frame 8
   // tracked against keyframe 7, then refined against all three.
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   for (const char* seq : {"07", "01"}) {
     const SequenceData d = load(seq);
     DirectTracker tracker = DirectTracker::forKitti(d.calib, d.frames[0].image.size());
@@ -154,7 +154,7 @@ TEST(VisualKitti, SlidingWindowOnRealKeyframes) {
 TEST(VisualKitti, OdometryWithKeyframeSelectionOn07) {
   // The pipeline's use: only frame 0's pose is given; keyframes by the selector, each at its
   // tracked pose; the drift after 9 frames (1.08 m travelled) is compared with the truth.
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const SequenceData d = load("07");
   DirectTracker tracker = DirectTracker::forKitti(d.calib, d.frames[0].image.size());
   KeyframeSelector selector;

@@ -118,7 +118,7 @@ TEST(VisualSparseDepth, KeepsTheNearestPointPerPixel) {
 }
 
 TEST(VisualSparseDepth, KittiProjectionMatchesP2TimesTr) {
-  RIW_REQUIRE_SHARED_DATA();
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07/calib.txt");
   const KittiCalibration calib = KittiCalibration::load(test::sharedData("kitti-mini/sequences/07/calib.txt"));
   const cv::Size size(1226, 370);
   PointCloud scan;
