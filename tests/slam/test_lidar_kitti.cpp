@@ -31,14 +31,15 @@ RpeResult runAndEvaluate(const std::string& seq, const std::string& extra, nlohm
   return relativePoseErrorFrames(gt, est, 1);
 }
 
-TEST(LidarKitti, HighwaySequence01FrameToFrameRpeBelow5cm) {
+// RPE limits are 1.5x the values measured (printed by each test).
+TEST(LidarKitti, HighwaySequence01FrameToFrameRpeBelow4_3cm) {
   RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   nlohmann::json report;
   const RpeResult rpe = runAndEvaluate("01", "", &report);
   std::printf("kitti-mini 01: frame-to-frame RPE %.2f cm, %.3f deg\n", 100 * rpe.trans_rmse_m, rpe.rot_rmse_deg);
   EXPECT_EQ(rpe.num_pairs, 9);
-  EXPECT_LT(rpe.trans_rmse_m, 0.05);
-  EXPECT_LT(rpe.rot_rmse_deg, 0.1);
+  EXPECT_LT(rpe.trans_rmse_m, 0.043);  // measured 2.88 cm
+  EXPECT_LT(rpe.rot_rmse_deg, 0.09);   // measured 0.059 deg
   // The report: every frame, per-stage timings, features, no warnings on good data.
   EXPECT_EQ(report["frames"], 10);
   EXPECT_EQ(report["per_frame"].size(), 10u);
@@ -50,12 +51,12 @@ TEST(LidarKitti, HighwaySequence01FrameToFrameRpeBelow5cm) {
   EXPECT_EQ(report["converged_frames"], 10);
 }
 
-TEST(LidarKitti, UrbanSequence07FrameToFrameRpeBelow2_7cm) {
+TEST(LidarKitti, UrbanSequence07FrameToFrameRpeBelow1_05cm) {
   RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const RpeResult rpe = runAndEvaluate("07", "");
   std::printf("kitti-mini 07: frame-to-frame RPE %.2f cm, %.3f deg\n", 100 * rpe.trans_rmse_m, rpe.rot_rmse_deg);
-  EXPECT_LT(rpe.trans_rmse_m, 0.027);
-  EXPECT_LT(rpe.rot_rmse_deg, 0.1);
+  EXPECT_LT(rpe.trans_rmse_m, 0.0105);  // measured 0.69 cm
+  EXPECT_LT(rpe.rot_rmse_deg, 0.042);   // measured 0.028 deg
 }
 
 TEST(LidarKitti, OracleSegmenterDropsMovingPointsAndKeepsAccuracy) {
@@ -63,9 +64,13 @@ TEST(LidarKitti, OracleSegmenterDropsMovingPointsAndKeepsAccuracy) {
   nlohmann::json report;
   const RpeResult rpe = runAndEvaluate("07", "--segmenter oracle", &report);
   std::printf("kitti-mini 07 oracle: frame-to-frame RPE %.2f cm\n", 100 * rpe.trans_rmse_m);
-  EXPECT_LT(rpe.trans_rmse_m, 0.027);
-  // The README counts 1,792 moving points over the 10 frames of 07.
-  EXPECT_EQ(report["dynamic_points_dropped"], 1792);
+  EXPECT_LT(rpe.trans_rmse_m, 0.0105);  // measured 0.69 cm, as without masks
+  // Every point labelled moving (classes 252-259) is dropped, and nothing else.
+  size_t moving = 0;
+  for (const auto& e : std::filesystem::directory_iterator(mini("sequences/07/labels")))
+    for (uint32_t l : kitti::readLabels(e.path().string())) moving += isMovingClass(labelClass(l)) ? 1 : 0;
+  EXPECT_GT(moving, 0u);
+  EXPECT_EQ(report["dynamic_points_dropped"].get<size_t>(), moving);
   EXPECT_EQ(report["segmenter"], "oracle");
 }
 

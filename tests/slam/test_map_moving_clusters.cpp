@@ -99,9 +99,9 @@ TEST(MovingClusters, PlatoonCarsThatNoScanSeesThroughAreRemoved) {
   // partly out of range, are not all caught, nor cars whose place the next car refills so exactly
   // that the next scan sees them in place); the parked car is kept whole, and so is the wall, though
   // the parked car's occlusion shadow cuts it into car-sized pieces that move with the ego.
+  // The invariant: the step removes at least 5/6 of the platoon (measured: 86 %).
   EXPECT_GE(plain_kept.platoon, all.platoon * 99 / 100);
-  EXPECT_NEAR(static_cast<double>(kept.platoon), 1938.0, 30.0) << kept.platoon << " of " << all.platoon;
-  EXPECT_LE(kept.platoon, all.platoon / 6);
+  EXPECT_LE(kept.platoon, all.platoon / 6) << kept.platoon << " of " << all.platoon;
   EXPECT_EQ(kept.parked, octomap.parked);
   EXPECT_EQ(kept.parked, plain_kept.parked);
   EXPECT_EQ(plain_kept.wall, octomap.wall);

@@ -55,9 +55,10 @@ TEST(Pipeline, VisualLidarOnRealUrbanFramesStaysWithinAFewMillimetresPerFrame) {
   const RunResult r = runOn("07", nullptr);
   ASSERT_EQ(r.poses.size(), 10u);
   const RpeResult rpe = relativePoseErrorFrames(groundTruth("07"), r.poses);
-  // Measured 4.8 mm (KISS-ICP: 27 mm on the same frames); the bound leaves room for noise.
-  EXPECT_LT(rpe.trans_rmse_m, 0.010);
-  EXPECT_LT(rpe.rot_rmse_deg, 0.05);
+  std::printf("kitti-mini 07 visual-lidar: RPE %.2f mm, %.4f deg\n", 1000 * rpe.trans_rmse_m, rpe.rot_rmse_deg);
+  // Measured 4.89 mm, 0.0176 deg (KISS-ICP: 27 mm on the same frames); limits 1.5x those.
+  EXPECT_LT(rpe.trans_rmse_m, 0.0073);
+  EXPECT_LT(rpe.rot_rmse_deg, 0.027);
   EXPECT_GE(r.keyframes.size(), 2u);
   EXPECT_EQ(r.removed_world, 0u);  // no segmenter: nothing is removed
 }
@@ -69,9 +70,11 @@ TEST(Pipeline, OracleMasksRemoveMovingCarsOnTheHighwayWithoutHurtingTracking) {
   const std::vector<SE3> gt = groundTruth("01");
   const RpeResult rpe_none = relativePoseErrorFrames(gt, none.poses);
   const RpeResult rpe_oracle = relativePoseErrorFrames(gt, oracle.poses);
-  // Measured 2.2 cm for both (KISS-ICP: 6.7 cm).
-  EXPECT_LT(rpe_none.trans_rmse_m, 0.04);
-  EXPECT_LT(rpe_oracle.trans_rmse_m, 0.04);
+  std::printf("kitti-mini 01 visual-lidar: RPE none %.2f cm, oracle %.2f cm\n", 100 * rpe_none.trans_rmse_m,
+              100 * rpe_oracle.trans_rmse_m);
+  // Measured 1.84 / 1.86 cm (KISS-ICP: 6.7 cm); limits 1.5x.
+  EXPECT_LT(rpe_none.trans_rmse_m, 0.028);
+  EXPECT_LT(rpe_oracle.trans_rmse_m, 0.028);
   size_t masked = 0, instances = 0;
   for (const auto& k : oracle.keyframes) {
     masked += k.dynamic.mask_removed;
@@ -119,14 +122,16 @@ TEST(Pipeline, DeterministicMasksMakeTheResultIndependentOfTheSegmentersSpeed) {
     EXPECT_EQ(fast.keyframes[k].frame, slow.keyframes[k].frame);
     EXPECT_EQ(fast.keyframes[k].dynamic.mask_removed, slow.keyframes[k].dynamic.mask_removed);
   }
-  EXPECT_LT(relativePoseErrorFrames(groundTruth("07"), fast.poses).trans_rmse_m, 0.010);
+  EXPECT_LT(relativePoseErrorFrames(groundTruth("07"), fast.poses).trans_rmse_m, 0.0073);  // as without masks
 }
 
 TEST(Pipeline, LidarModeRunsLidarOdometryOnEveryFrame) {
   RIW_REQUIRE_DATA("kitti-mini/sequences", "kitti-mini/poses");
   const RunResult r = runOn("07", nullptr, PipelineMode::kLidar);
   ASSERT_EQ(r.poses.size(), 10u);
-  EXPECT_LT(relativePoseErrorFrames(groundTruth("07"), r.poses).trans_rmse_m, 0.027);
+  const RpeResult rpe = relativePoseErrorFrames(groundTruth("07"), r.poses);
+  std::printf("kitti-mini 07 lidar mode: RPE %.2f mm\n", 1000 * rpe.trans_rmse_m);
+  EXPECT_LT(rpe.trans_rmse_m, 0.0104);  // measured 6.92 mm, limit 1.5x
 }
 
 TEST(Pipeline, ConfigSectionsAndUnknownKeys) {

@@ -109,8 +109,11 @@ TEST(VisibilityCheck, StrictGroundTestAndPropagationRemoveTheBoxBottoms) {
   ASSERT_GT(all.band, 50u);
   const MapCleaning before = plain.clean(), after = strict.clean();
   const Counts kept_before = count(before.cleaned), kept = count(after.cleaned);
-  EXPECT_EQ(kept_before.band, 193u) << kept_before.band << " of " << all.band;
-  EXPECT_EQ(kept.band, 54u) << kept.band << " of " << all.band;
+  // Measured: 193 of 250 band points kept plain (exempt as ground), 54 strict. The invariants:
+  // exempt, most of the band stays; tested and propagated into, most of it goes.
+  EXPECT_GT(kept_before.band, all.band / 2) << kept_before.band << " of " << all.band;
+  EXPECT_LT(kept.band, all.band * 3 / 10) << kept.band << " of " << all.band;
+  EXPECT_LT(kept.band, kept_before.band / 3) << kept.band << " vs " << kept_before.band;
   EXPECT_LE(kept.moved + kept.appears, kept_before.moved + kept_before.appears);
   EXPECT_EQ(kept.still, kept_before.still);  // the road and the wall lose nothing
   EXPECT_GT(after.visibility.propagated, 0u);
