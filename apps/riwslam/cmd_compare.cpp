@@ -35,6 +35,7 @@
 #include <riw/core/error.hpp>
 #include <riw/core/log.hpp>
 #include <riw/core/plot.hpp>
+#include <riw/core/text_table.hpp>
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/slam/map/map_evaluation.hpp>
@@ -253,15 +254,6 @@ SegmenterRun runOne(const CompareOptions& o, const KittiSequence& seq, const std
 // Table
 // ---------------------------------------------------------------------------------------------
 
-std::string fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-std::string padLeft(const std::string& s, size_t w) { return s.size() >= w ? s : std::string(w - s.size(), ' ') + s; }
-std::string padRight(const std::string& s, size_t w) { return s.size() >= w ? s : s + std::string(w - s.size(), ' '); }
-
 struct Column {
   std::string header;
   int decimals;
@@ -269,17 +261,15 @@ struct Column {
 };
 
 std::string formatRows(const std::vector<std::string>& names, const std::vector<Column>& columns) {
-  size_t name_width = 9;
-  for (const auto& n : names) name_width = std::max(name_width, n.size());
-  std::string out = padRight("segmenter", name_width);
-  for (const auto& c : columns) out += "  " + c.header;
-  out += '\n';
+  std::vector<std::string> headers = {"segmenter"};
+  for (const auto& c : columns) headers.push_back(c.header);
+  TextTable table(std::move(headers));
   for (size_t i = 0; i < names.size(); ++i) {
-    out += padRight(names[i], name_width);
-    for (const auto& c : columns) out += "  " + padLeft(fixed(c.value(i), c.decimals), c.header.size());
-    out += '\n';
+    std::vector<std::string> row = {names[i]};
+    for (const auto& c : columns) row.push_back(TextTable::number(c.value(i), c.decimals));
+    table.addRow(std::move(row));
   }
-  return out;
+  return table.render();
 }
 
 double pct(const std::optional<MapScore>& m, double slam::MapScores::*field) {
@@ -323,14 +313,14 @@ std::string formatTable(const CompareOptions& o, const KittiSequence& seq, const
                   "ground truth: %s (%.1f m); t_err/r_err over %zu segment lengths, RPE1 frame to frame, RPEd over "
                   "%s m, ATE after SE(3) alignment\n",
                   eval->gt_file.c_str(), eval->estimates.front().metrics.gt_length_m, o.lengths_m.size(),
-                  fixed(o.rpe_delta_m, 1).c_str());
+                  TextTable::number(o.rpe_delta_m, 1).c_str());
     out += head;
   } else {
     out += "ground truth: none (no --gt and no poses/" + seq.name() + ".txt): trajectory metrics skipped\n";
   }
   if (seq.hasLabels())
     out += "maps: SA/DA/AA of map_cleaned.pcd vs the labelled scans of the fused keyframes at each run's estimated poses "
-           "(tolerance " + fixed(o.map_tolerance, 3) + " m or the map's voxel); *acc = map_accumulated.pcd, "
+           "(tolerance " + TextTable::number(o.map_tolerance, 3) + " m or the map's voxel); *acc = map_accumulated.pcd, "
            "before the OctoMap step; *cam = map_cleaned.pcd vs the ground-truth points inside camera 2's image (what the "
            "image segmenter sees)\n";
   else

@@ -3,6 +3,7 @@
 //   riwslam scan-stats --sequence DIR/sequences/XX [--frames N] [--step K] [--json]
 #include <riw/core/error.hpp>
 #include <riw/core/progress.hpp>
+#include <riw/core/text_table.hpp>
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/slam/lidar/ground_statistics.hpp>
@@ -10,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <iostream>
 #include <cstdio>
 #include <memory>
 
@@ -84,11 +86,13 @@ int runScanStats(const ScanStatsOptions& o) {
     std::printf("%s\n", j.dump(1).c_str());
     return 0;
   }
-  std::printf("%-28s %6s %9s %8s %9s %9s %8s %8s %8s\n", "sequence", "frames", "pts/frame", "ground%", "rms[cm]",
-              "cellrms", "tilt", "rem_gnd", "rem_oth");
-  std::printf("%-28s %6zu %9.0f %8.1f %9.2f %9.2f %8.2f %8.3f %8.3f\n", seq.name().c_str(), per_frame.size(), pts,
-              100.0 * all.ground_share, 100.0 * all.residual_rms_m, 100.0 * all.cell_rms_median_m, all.tilt_median_deg,
-              rem_ground, rem_other);
+  TextTable table({"sequence", "frames", "pts/frame", "ground%", "rms[cm]", "cellrms", "tilt", "rem_gnd", "rem_oth"});
+  table.setFirstColumnWidth(28);
+  table.addRow({seq.name(), std::to_string(per_frame.size()), TextTable::number(pts, 0),
+                TextTable::number(100.0 * all.ground_share, 1), TextTable::number(100.0 * all.residual_rms_m, 2),
+                TextTable::number(100.0 * all.cell_rms_median_m, 2), TextTable::number(all.tilt_median_deg, 2),
+                TextTable::number(rem_ground, 3), TextTable::number(rem_other, 3)});
+  std::cout << table.render();
   return 0;
 }
 

@@ -15,6 +15,7 @@
 // The model runs as the registry's "riwnet" MotionSegmenter; --segmenter NAME [--segmenter-option
 // KEY=VALUE ...] scores any other registered segmenter instead (oracle, torchscript, ...).
 #include <riw/core/error.hpp>
+#include <riw/core/text_table.hpp>
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/segmentation/moving_point_iou.hpp>
@@ -83,12 +84,15 @@ int runDatasetEval(const SegmentEvalOptions& o) {
   } else {
     std::printf("segment-eval: %s on %s (split %s); one-to-one Hungarian matching on mask IoU, IoU >= 0.5 = true positive\n",
                 scoredName(o).c_str(), o.data.c_str(), o.split.c_str());
-    std::printf("%-14s %8s %8s %8s %8s %8s %10s\n", "subset", "P (%)", "R (%)", "F (%)", "IoU (%)", "frames", "instances");
+    TextTable table({"subset", "P (%)", "R (%)", "F (%)", "IoU (%)", "frames", "instances"});
+    table.setFirstColumnWidth(14);
     for (size_t g = 0; g < subsets.size(); ++g) {
       const InstanceMetrics& m = scores[g];
-      std::printf("%-14s %8.2f %8.2f %8.2f %8.2f %8zu %10zu\n", subsets[g].c_str(), 100.0 * m.precision(),
-                  100.0 * m.recall(), 100.0 * m.fMeasure(), 100.0 * m.meanIou(), m.frames(), m.trueInstances());
+      table.addRow({subsets[g], TextTable::number(100.0 * m.precision(), 2), TextTable::number(100.0 * m.recall(), 2),
+                    TextTable::number(100.0 * m.fMeasure(), 2), TextTable::number(100.0 * m.meanIou(), 2),
+                    std::to_string(m.frames()), std::to_string(m.trueInstances())});
     }
+    std::cout << table.render();
   }
   std::fflush(stdout);
   return 0;

@@ -2,6 +2,7 @@
 
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/plot.hpp>
+#include <riw/core/text_table.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -11,20 +12,6 @@ namespace riw::app {
 
 namespace {
 
-/// A fixed-point number, or "n/a" for NaN.
-std::string fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-
-std::string padLeft(const std::string& s, size_t width) {
-  return s.size() >= width ? s : std::string(width - s.size(), ' ') + s;
-}
-std::string padRight(const std::string& s, size_t width) {
-  return s.size() >= width ? s : s + std::string(width - s.size(), ' ');
-}
 
 struct Column {
   std::string header;
@@ -50,22 +37,21 @@ std::string formatEvalTable(const EvalReportInput& in) {
     columns.push_back({"scale", 4, [](const slam::TrajectoryEvaluation& e) { return e.ate_sim3.alignment.scale; }});
   }
 
-  size_t name_width = 8;
-  for (const auto& e : in.estimates) name_width = std::max(name_width, e.name.size());
   const double length = in.estimates.empty() ? 0.0 : in.estimates.front().metrics.gt_length_m;
   char head[512];
   std::snprintf(head, sizeof(head), "ground truth: %s (%zu poses, %.1f m); RPEd over %s m, ATE after SE(3)%s alignment\n",
-                in.gt_file.c_str(), in.gt.size(), length, fixed(in.config.rpe_delta_m, 1).c_str(),
+                in.gt_file.c_str(), in.gt.size(), length, TextTable::number(in.config.rpe_delta_m, 1).c_str(),
                 in.config.with_sim3 ? " and Sim(3)" : "");
   std::string out = head;
-  out += padRight("estimate", name_width);
-  for (const auto& c : columns) out += "  " + c.header;
-  out += '\n';
+  std::vector<std::string> headers = {"estimate"};
+  for (const auto& c : columns) headers.push_back(c.header);
+  TextTable table(std::move(headers));
   for (const auto& e : in.estimates) {
-    out += padRight(e.name, name_width);
-    for (const auto& c : columns) out += "  " + padLeft(fixed(c.value(e.metrics), c.decimals), c.header.size());
-    out += '\n';
+    std::vector<std::string> row = {e.name};
+    for (const auto& c : columns) row.push_back(TextTable::number(c.value(e.metrics), c.decimals));
+    table.addRow(std::move(row));
   }
+  out += table.render();
   return out;
 }
 

@@ -1,6 +1,9 @@
 #include <riw/core/error.hpp>
 #include <riw/slam/pipeline/async_segmenter.hpp>
 #include <riw/slam/pipeline/background_worker.hpp>
+#include <riw/slam/pipeline/fusion_scheduler.hpp>
+#include <riw/slam/pipeline/keyframe_pose_graph.hpp>
+#include <riw/slam/pipeline/keyframe_queue.hpp>
 #include <riw/slam/pipeline/motion_bootstrap.hpp>
 #include <riw/slam/lidar/preprocess.hpp>
 #include <riw/slam/map/transform_cloud.hpp>
@@ -13,8 +16,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <deque>
-#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -119,31 +120,10 @@ struct Pipeline::Impl {
   std::unique_ptr<AsyncSegmenter> segmenter;
   bool oracle = false;
 
-  // Pose graph of the run: keyframe poses are absolute, other frames hang off a keyframe.
-  struct Relation {
-    size_t keyframe_frame = 0;
-    SE3 T_kf_cur;  // velodyne frame of the keyframe -> of this frame
-  };
-  std::map<size_t, SE3> keyframe_pose;  // frame -> T_world_velo (refined)
-  std::map<size_t, Relation> relation;  // frame -> relation (non-keyframes)
-  std::vector<size_t> frame_order;
+  KeyframePoseGraph graph;
   std::map<size_t, size_t> tracker_kf_frame;  // tracker keyframe id -> frame
-  std::optional<SE3> last_pose;               // lidar mode and skip prediction
-  std::optional<SE3> last_fused;              // pose of the last keyframe fused into the map
-  std::optional<SE3> last_visibility;         // ... whose range image alone was stored
-
-  struct Pending {
-    size_t frame = 0;
-    cv::Mat image, gt_mask;
-    std::shared_ptr<PointCloud> scan;
-    std::optional<size_t> tracker_id;  // set when the keyframe entered the tracker before its masks
-    bool tracked_before_masks = false;  // ... because the reference grew poor (kAsync), not as frame 0
-    bool masks_late = false;            // kAsync: refined without masks after max_mask_lag frames
-    bool tracking_failed = false;       // the keyframe's own tracking failed
-    bool submitted = false;
-    int waited = 0;
-  };
-  std::deque<Pending> pending;  // keyframes waiting for their masks, oldest first
+  KeyframeQueue pending;                      // keyframes waiting for their masks, oldest first
+  FusionScheduler fusion_schedule;
 
   std::unique_ptr<MapFusion> fusion;
   std::unique_ptr<BackgroundWorker> worker;
@@ -158,7 +138,8 @@ struct Pipeline::Impl {
 
   Impl(const PipelineConfig& c, const KittiCalibration& k, cv::Size size, std::unique_ptr<MotionSegmenter> seg)
       : config(c), calib(k), image_size(size), T_cam2_velo(k.T_cam_velo(2)), T_velo_cam2(T_cam2_velo.inverse()),
-        lidar(lidarConfigFor(c)), selector(c.keyframes) {
+        lidar(lidarConfigFor(c)), selector(c.keyframes), pending(queuePolicy(c)),
+        fusion_schedule(c.fusion_min_distance, c.visibility_min_distance, c.fuse_map) {
     if (config.mode == PipelineMode::kVisualLidar) dynamic.emplace(c.dynamic, k, size);
     if (seg) {
       oracle = seg->name() == "oracle";
@@ -171,28 +152,26 @@ struct Pipeline::Impl {
       throw Error("segmenter '" + segmenter->segmenterName() + "' needs images: use --mode visual-lidar");
   }
 
-  SE3 poseOf(size_t frame) const {
-    const auto k = keyframe_pose.find(frame);
-    if (k != keyframe_pose.end()) return k->second;
-    const Relation& r = relation.at(frame);
-    return poseOf(r.keyframe_frame) * r.T_kf_cur;
+  static KeyframeQueuePolicy queuePolicy(const PipelineConfig& c) {
+    KeyframeQueuePolicy q;
+    // Deterministic masks are taken at a fixed lag whatever the segmenter's speed, as kWait's.
+    q.wait_for_masks = c.segmentation_policy == SegmentationPolicy::kWait || c.deterministic_masks;
+    q.deterministic = c.deterministic_masks;
+    q.max_segmentation_lag = c.max_segmentation_lag;
+    q.max_mask_wait_ms = c.max_mask_wait_ms;
+    q.max_mask_lag = c.max_mask_lag;
+    return q;
   }
 
-  /// Keyframes at least fusion_min_distance apart are fused (cleaned scan into the OctoMap, the
-  /// raw scan's range image for the visibility check, the raw scan to the sink); of the others,
-  /// one every visibility_min_distance only adds its range image.
-  /// A keyframe without masks from a segmenter (kAsync: skipped or late) only adds its range image.
+  SE3 poseOf(size_t frame) const { return graph.pose(frame); }
+
+  /// Hands a refined keyframe to the background worker as the fusion scheduler decides.
   void fuse(const PointCloud& cleaned, const SE3& T_world_velo, size_t frame, const PointCloud& raw,
             bool masked = true) {
     if (!fusion && !scan_sink) return;
-    auto distance = [&](const std::optional<SE3>& last) {
-      return last ? (last->translation() - T_world_velo.translation()).norm() : 1e300;
-    };
-    const bool fuse_now = masked && distance(last_fused) >= config.fusion_min_distance;
-    const bool visibility_only =
-        !fuse_now && fusion && std::min(distance(last_fused), distance(last_visibility)) >= config.visibility_min_distance;
-    if (!fuse_now && !visibility_only) return;
-    (fuse_now ? last_fused : last_visibility) = T_world_velo;
+    const FusionAction action = fusion_schedule.decide(T_world_velo, masked);
+    if (action == FusionAction::kSkip) return;
+    const bool fuse_now = action == FusionAction::kFuse;
     auto raw_copy = std::make_shared<PointCloud>(raw);
     auto cleaned_copy = fuse_now ? std::make_shared<PointCloud>(cleaned) : nullptr;
     worker->submit([this, cleaned_copy, raw_copy, T_world_velo, frame] {
@@ -223,8 +202,8 @@ struct Pipeline::Impl {
       r = lidar.process(f.scan);
     }
     for (const auto& [stage, ms] : r.timings_ms) timings.add(stage, ms);
-    keyframe_pose[f.index] = r.pose;
-    frame_order.push_back(f.index);
+    graph.addFrame(f.index);
+    graph.setKeyframePose(f.index, r.pose);
     fr.keyframe = r.keyframe;
     fr.warning = r.warning;
     fr.lidar = r;
@@ -240,7 +219,7 @@ struct Pipeline::Impl {
   }
 
   // ---- visual-lidar mode -----------------------------------------------------------------
-  void promote(Pending& p, const SegmentationResult* seg) {
+  void promote(PendingKeyframe& p, const SegmentationResult* seg) {
     KeyframeReport kr;
     kr.frame = p.frame;
     kr.frames_waited = p.waited;
@@ -271,11 +250,10 @@ struct Pipeline::Impl {
     kr.dynamic = filtered.counts;
     // The visual estimate seeds the LiDAR scan-to-map refinement.
     const SE3 guess = poseOf(p.frame);
-    SE3 previous = guess;  // the frame before the keyframe sets the sweep motion (deskew)
-    for (size_t i = 1; i < frame_order.size(); ++i)
-      if (frame_order[i] == p.frame) previous = poseOf(frame_order[i - 1]);
+    const std::optional<size_t> before = graph.previousFrame(p.frame);
+    const SE3 previous = before ? poseOf(*before) : guess;  // sets the sweep motion (deskew)
     std::vector<SE3> alternatives;
-    if (const std::optional<SE3> own = lidarPrediction(p.frame);
+    if (const std::optional<SE3> own = graph.predict(p.frame);
         own && (own->inverse() * guess).translation().norm() > config.hypothesis_disagreement_m)
       alternatives.push_back(*own);
     {
@@ -285,18 +263,15 @@ struct Pipeline::Impl {
     kr.visual_guess_rejected = kr.lidar.used_alternative;
     const SE3 T_world_velo = kr.lidar.pose;
     if (!kr.lidar.warning.empty() && kr.warning.empty()) kr.warning = kr.lidar.warning;
-    reanchor(p.frame);
-    keyframe_pose[p.frame] = T_world_velo;
-    relation.erase(p.frame);
     // Every frame since the keyframe now hangs off it: the tracker's recent poses move with it,
     // and so do later keyframes that became references before their masks (kAsync).
-    tracker->correctWorld(T_world_velo * guess.inverse());
-    for (const Pending& q : pending)
+    tracker->correctWorld(graph.refineKeyframe(p.frame, T_world_velo));
+    for (const PendingKeyframe& q : pending)
       if (&q != &p && q.tracker_id) tracker->setKeyframePose(*q.tracker_id, poseOf(q.frame) * T_velo_cam2);
     if (kr.visual_guess_rejected || !trackedOk(p.frame)) {
       // The visual motion is not to be trusted here: restart the motion model from the LiDAR's.
-      if (const std::optional<SE3> v = lidarVelocity()) {
-        const SE3 last = poseOf(latestPosedFrame());
+      if (const std::optional<SE3> v = graph.lastVelocity()) {
+        const SE3 last = poseOf(graph.latestPosedFrame());
         tracker->setMotion(last * v->inverse() * T_velo_cam2, last * T_velo_cam2);
       }
     }
@@ -322,53 +297,13 @@ struct Pipeline::Impl {
     keyframes.push_back(std::move(kr));
   }
 
-  /// Per-frame motion (velodyne frame) between the last two refined keyframes before `frame`:
-  /// exp(log(T_k1^-1 T_k2) / (k2 - k1)); returns the later keyframe too.
-  std::optional<std::pair<SE3, std::map<size_t, SE3>::const_iterator>> keyframeVelocity(size_t frame) const {
-    auto it = keyframe_pose.lower_bound(frame);
-    if (it == keyframe_pose.begin()) return std::nullopt;
-    const auto k2 = std::prev(it);
-    if (k2 == keyframe_pose.begin()) return std::nullopt;
-    const auto k1 = std::prev(k2);
-    const double gap = static_cast<double>(k2->first - k1->first);
-    return std::make_pair(SE3::exp((k1->second.inverse() * k2->second).log() / gap), k2);
-  }
-  std::optional<SE3> lidarVelocity() const {
-    const auto v = keyframeVelocity(std::numeric_limits<size_t>::max());
-    return v ? std::optional<SE3>(v->first) : std::nullopt;
-  }
-  /// The LiDAR's own guess for keyframe `frame`: constant velocity from the last two refined
-  /// keyframes, T_k2 exp(log(v) (frame - k2)).
-  std::optional<SE3> lidarPrediction(size_t frame) const {
-    const auto v = keyframeVelocity(frame);
-    if (!v) return std::nullopt;
-    const auto& [velocity, k2] = *v;
-    return k2->second * SE3::exp(velocity.log() * static_cast<double>(frame - k2->first));
-  }
-  /// The newest frame with a pose (the frame being processed may not have one yet).
-  size_t latestPosedFrame() const {
-    for (auto it = frame_order.rbegin(); it != frame_order.rend(); ++it)
-      if (keyframe_pose.count(*it) || relation.count(*it)) return *it;
-    throw Error("pipeline: no frame has a pose yet");
-  }
   bool trackedOk(size_t frame) const {
     for (auto it = frames.rbegin(); it != frames.rend(); ++it)
       if (it->frame == frame) return it->tracking_ok;
     return true;
   }
 
-  /// Frames after keyframe k that were tracked against an older keyframe are re-expressed
-  /// relative to k, so they follow k's LiDAR refinement instead of jumping.
-  void reanchor(size_t k) {
-    const auto rk = relation.find(k);
-    if (rk == relation.end()) return;
-    const size_t m = rk->second.keyframe_frame;
-    const SE3 old_k_inv = poseOf(k).inverse();
-    for (auto& [j, rel] : relation)
-      if (j > k && rel.keyframe_frame == m) rel = Relation{k, old_k_inv * poseOf(j)};
-  }
-
-  void submit(Pending& p, const cv::Mat& next_image) {
+  void submit(PendingKeyframe& p, const cv::Mat& next_image) {
     if (!segmenter) return;
     SegmentationRequest req;
     req.keyframe_id = p.frame;
@@ -382,13 +317,11 @@ struct Pipeline::Impl {
   }
 
   /// kWait, and deterministic masks, which are taken at a fixed lag whatever the segmenter's speed.
-  bool waitsForMasks() const {
-    return config.segmentation_policy == SegmentationPolicy::kWait || config.deterministic_masks;
-  }
+  bool waitsForMasks() const { return queuePolicy(config).wait_for_masks; }
 
   /// kAsync: the waiting keyframe becomes the tracking reference now, unmasked, at its tracked pose
   /// (as the first keyframe does); promote() re-selects its points once the masks are there.
-  void trackBeforeMasks(Pending& p) {
+  void trackBeforeMasks(PendingKeyframe& p) {
     if (p.tracker_id) return;
     ScopedStage s(timings, "keyframe_before_masks");
     const visual::Keyframe& kf = tracker->addKeyframe(p.image, *p.scan, {}, poseOf(p.frame) * T_velo_cam2);
@@ -397,61 +330,19 @@ struct Pipeline::Impl {
     p.tracked_before_masks = true;
   }
 
-  /// kWait: not while a keyframe waits for its masks. kAsync: also when the newest waiting one
-  /// already is the tracking reference (its masks are late: tracking must not fall behind).
-  bool mayInsertKeyframe() const {
-    if (pending.empty()) return true;
-    return !waitsForMasks() && pending.back().tracker_id.has_value();
-  }
-
-  /// How much a keyframe's masks are wanted: if ready (kWait: a keyframe max_segmentation_lag
-  /// frames old is needed), needed (tracking waits: kWait until they come, kAsync at most
-  /// max_mask_wait_ms), now (finish, no segmenter).
-  enum class MaskNeed { kIfReady, kNeeded, kNow };
-
-  /// Promotes pending keyframes, oldest first, whose masks are ready or, as `need` says, waited for;
-  /// one per call but for kNow: a backlog (skipped keyframes answer at once) is LiDAR-refined over
-  /// the next frames instead of stalling one.
   void tryPromote(MaskNeed need) {
-    for (bool first = true; !pending.empty() && (first || need == MaskNeed::kNow); first = false) {
-      Pending& p = pending.front();
-      if (!segmenter) {
-        promote(p, nullptr);
-        pending.pop_front();
-        continue;
-      }
-      if (!p.submitted) return;
-      std::optional<SegmentationResult> res;
-      if (!config.deterministic_masks) res = segmenter->poll(p.frame);
-      if (need == MaskNeed::kIfReady && waitsForMasks() && p.waited >= config.max_segmentation_lag)
-        need = MaskNeed::kNeeded;
-      if (!res && need != MaskNeed::kIfReady) {
-        ScopedStage s(timings, "segmentation_wait");
-        if (need == MaskNeed::kNow || waitsForMasks()) res = segmenter->wait(p.frame);
-        else res = segmenter->waitFor(p.frame, config.max_mask_wait_ms);
-      }
-      if (!res && !waitsForMasks() && need != MaskNeed::kNow && p.waited >= config.max_mask_lag) {
-        // kAsync: LiDAR refinement (what keeps the trajectory right) must not wait for slow masks.
-        segmenter->cancel(p.frame);
-        p.masks_late = true;
-        promote(p, nullptr);
-        pending.pop_front();
-        continue;
-      }
-      if (!res) return;
-      promote(p, &*res);
-      pending.pop_front();
-    }
+    pending.promote(need, segmenter.get(), timings,
+                    [this](PendingKeyframe& p, const SegmentationResult* masks) { promote(p, masks); });
   }
 
   void processVisual(PipelineFrame& f) {
     if (f.image.empty()) throw Error("frame " + std::to_string(f.index) + ": visual-lidar mode needs image_2");
     FrameReport fr;
     fr.frame = f.index;
-    frame_order.push_back(f.index);
+    graph.addFrame(f.index);
     if (!tracker) {
       tracker = std::make_unique<visual::DirectTracker>(visual::DirectTracker::forKitti(calib, f.image.size(), config.visual));
-      keyframe_pose[f.index] = SE3();
+      graph.setKeyframePose(f.index, SE3());
       fr.keyframe = true;
       frames.push_back(fr);
       insertKeyframe(f, T_velo_cam2);
@@ -459,7 +350,7 @@ struct Pipeline::Impl {
     }
     if (first_scan) bootstrapMotion(f);
     // Segmentation of the pending keyframe (needs this image) runs while this frame is tracked.
-    for (Pending& p : pending) {
+    for (PendingKeyframe& p : pending) {
       if (!p.submitted) submit(p, f.image);
       else ++p.waited;
     }
@@ -497,11 +388,11 @@ struct Pipeline::Impl {
     if (!tr.ok) fr.warning = "visual tracking failed (" + tr.failure + "): constant-velocity prediction used";
     const size_t kf_frame = tracker_kf_frame.at(tr.keyframe_id);
     const SE3 T_world_velo = T_world_cam * T_cam2_velo;
-    relation[f.index] = Relation{kf_frame, poseOf(kf_frame).inverse() * T_world_velo};
+    graph.attach(f.index, kf_frame, T_world_velo);
     // One keyframe waits for its masks at a time: frames go on tracking against the last masked
     // keyframe meanwhile (a keyframe is at most max_segmentation_lag frames old when it enters).
     // kAsync: once it is tracked against unmasked, a second keyframe may wait behind it.
-    fr.keyframe = mayInsertKeyframe() && selector.decide(tr).insert;
+    fr.keyframe = pending.mayInsertKeyframe() && selector.decide(tr).insert;
     frames.push_back(fr);
     tryPromote(MaskNeed::kIfReady);
     if (fr.keyframe) {
@@ -531,7 +422,7 @@ struct Pipeline::Impl {
   /// needs at once) it enters the tracker now, unmasked, at its tracked pose.
   void insertKeyframe(PipelineFrame& f, const SE3& T_world_cam) {
     ScopedStage s(timings, "keyframe_insert");
-    Pending p;
+    PendingKeyframe p;
     p.frame = f.index;
     p.image = f.image;
     p.gt_mask = f.gt_moving_mask;
@@ -542,7 +433,7 @@ struct Pipeline::Impl {
       tracker_kf_frame[kf.id] = f.index;
       p.tracker_id = kf.id;
     }
-    pending.push_back(std::move(p));
+    pending.push(std::move(p));
     if (!segmenter) tryPromote(MaskNeed::kNow);
   }
 };
@@ -567,20 +458,21 @@ void Pipeline::skipFrame(size_t index, const std::string& reason) {
   fr.frame = index;
   fr.tracking_ok = false;
   fr.warning = reason + ": constant-velocity prediction used";
-  s.frame_order.push_back(index);
+  s.graph.addFrame(index);
+  const std::vector<size_t>& order = s.graph.frameOrder();
   if (s.config.mode == PipelineMode::kLidar) {
     fr.lidar = s.lidar.skipFrame(reason);
-    s.keyframe_pose[index] = fr.lidar->pose;
-  } else if (s.frame_order.size() == 1) {
-    s.keyframe_pose[index] = SE3();
+    s.graph.setKeyframePose(index, fr.lidar->pose);
+  } else if (order.size() == 1) {
+    s.graph.setKeyframePose(index, SE3());
   } else {
     // Constant velocity from the last two frames.
-    const size_t n = s.frame_order.size();
-    const SE3 a = s.poseOf(s.frame_order[n - 2]);
-    const SE3 b = n >= 3 ? s.poseOf(s.frame_order[n - 3]) : a;
+    const size_t n = order.size();
+    const SE3 a = s.poseOf(order[n - 2]);
+    const SE3 b = n >= 3 ? s.poseOf(order[n - 3]) : a;
     const SE3 T_world = a * (b.inverse() * a);
-    const size_t kf = s.tracker_kf_frame.empty() ? s.frame_order.front() : s.tracker_kf_frame.rbegin()->second;
-    s.relation[index] = Impl::Relation{kf, s.poseOf(kf).inverse() * T_world};
+    const size_t kf = s.tracker_kf_frame.empty() ? order.front() : s.tracker_kf_frame.rbegin()->second;
+    s.graph.attach(index, kf, T_world);
   }
   s.frames.push_back(fr);
 }
@@ -588,20 +480,16 @@ void Pipeline::skipFrame(size_t index, const std::string& reason) {
 void Pipeline::finish() {
   Impl& s = *impl_;
   if (s.finished) return;
-  for (Impl::Pending& p : s.pending)
+  for (PendingKeyframe& p : s.pending)
     if (s.segmenter && !p.submitted) s.submit(p, p.image);
-  s.tryPromote(Impl::MaskNeed::kNow);
+  s.tryPromote(MaskNeed::kNow);
   s.worker->drain();
   s.finished = true;
 }
 
-size_t Pipeline::numFrames() const { return impl_->frame_order.size(); }
+size_t Pipeline::numFrames() const { return impl_->graph.numFrames(); }
 
-std::vector<SE3> Pipeline::posesVelodyne() const {
-  std::vector<SE3> poses;
-  for (size_t f : impl_->frame_order) poses.push_back(impl_->poseOf(f));
-  return poses;
-}
+std::vector<SE3> Pipeline::posesVelodyne() const { return impl_->graph.poses(); }
 
 std::vector<SE3> Pipeline::posesCam0() const {
   const SE3 Tr = impl_->calib.T_cam0_velo, Tr_inv = Tr.inverse();

@@ -35,23 +35,34 @@ struct SegmentationResult {
   bool skipped = false;  // latest_only: a newer request was waiting, this one never ran (no masks)
 };
 
-class AsyncSegmenter {
+/// Where the keyframe queue takes masks from (AsyncSegmenter; a fake in tests).
+class MaskSource {
+ public:
+  virtual ~MaskSource() = default;
+  /// The result for keyframe_id if it is ready (and removes it).
+  virtual std::optional<SegmentationResult> poll(size_t keyframe_id) = 0;
+  /// Blocks until the result for keyframe_id is ready (it must have been submitted).
+  virtual SegmentationResult wait(size_t keyframe_id) = 0;
+  /// wait() for at most timeout_ms; nullopt when the result is not ready by then.
+  virtual std::optional<SegmentationResult> waitFor(size_t keyframe_id, double timeout_ms) = 0;
+  /// The result for keyframe_id is no longer wanted.
+  virtual void cancel(size_t keyframe_id) = 0;
+};
+
+class AsyncSegmenter : public MaskSource {
  public:
   explicit AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only = false);
-  ~AsyncSegmenter();  // finishes queued requests, then joins
+  ~AsyncSegmenter() override;  // finishes queued requests, then joins
   AsyncSegmenter(const AsyncSegmenter&) = delete;
   AsyncSegmenter& operator=(const AsyncSegmenter&) = delete;
 
   void submit(SegmentationRequest request);
-  /// The result for keyframe_id if it is ready (and removes it).
-  std::optional<SegmentationResult> poll(size_t keyframe_id);
-  /// Blocks until the result for keyframe_id is ready (it must have been submitted).
-  SegmentationResult wait(size_t keyframe_id);
-  /// wait() for at most timeout_ms; nullopt when the result is not ready by then.
-  std::optional<SegmentationResult> waitFor(size_t keyframe_id, double timeout_ms);
+  std::optional<SegmentationResult> poll(size_t keyframe_id) override;
+  SegmentationResult wait(size_t keyframe_id) override;
+  std::optional<SegmentationResult> waitFor(size_t keyframe_id, double timeout_ms) override;
   /// The result for keyframe_id is no longer wanted: a queued request is dropped, a running one's
   /// result discarded when it comes, a ready one forgotten.
-  void cancel(size_t keyframe_id);
+  void cancel(size_t keyframe_id) override;
   size_t pending() const;
   const std::string& segmenterName() const { return name_; }
 
