@@ -13,7 +13,7 @@ find_package(TBB REQUIRED)
 find_package(PNG REQUIRED)  # Virtual KITTI 2 instance masks are indexed PNGs (OpenCV expands palettes)
 # PCL's config pulls VTK, which we never use; asking only for these components avoids it.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
-find_package(PCL 1.12 REQUIRED COMPONENTS common kdtree search filters segmentation)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io kdtree search filters segmentation)
 unset(CMAKE_DISABLE_FIND_PACKAGE_VTK)
 
 # yaml-cpp 0.7 on Debian exports the plain target name.

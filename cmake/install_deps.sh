@@ -7,6 +7,8 @@ PACKAGES=(
   libeigen3-dev libceres-dev libpcl-dev libopencv-dev liboctomap-dev
   libembree-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtbb-dev libopenmpi-dev libpng-dev
+  clang libclang-rt-14-dev   # the sanitizer and fuzzing job (.ci/sanitize)
+  libnanoflann-dev           # bench_spatial compares the k-d tree with nanoflann
 )
 # LibTorch (CPU) for riw::riwnet; RIW_WITH_TORCH=0 skips it (the SLAM library never needs it).
 if [[ "${RIW_WITH_TORCH:-1}" != "0" ]]; then PACKAGES+=(libtorch-dev); fi

@@ -56,6 +56,8 @@ CommandResult runCli(const std::string& args);
 /// runCli. exit_code is the process's exit status, or 128 + the signal when one killed it.
 CommandResult runCliAndSignal(const std::string& args, const std::function<bool(const std::string&)>& ready,
                               int signal, double timeout_s = 120);
+/// The message of the exception `f` throws ("" when it throws none).
+std::string errorOf(const std::function<void()>& f);
 /// Whole file as a string ("" when missing).
 std::string readFile(const std::string& path);
 void writeFile(const std::string& path, const std::string& text);

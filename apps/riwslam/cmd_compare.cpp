@@ -33,6 +33,7 @@
 //   OUT/plots/map_topview_<segmenter>.png   copy of maps/map_topview.png
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
+#include <riw/core/frame_range.hpp>
 #include <riw/core/log.hpp>
 #include <riw/core/plot.hpp>
 #include <riw/core/text_table.hpp>
@@ -95,6 +96,9 @@ struct SegmenterRun {
   std::vector<size_t> fused_frames;  // the frames whose scans are in the map
   std::optional<MapScore> cleaned, accumulated;
   std::optional<MapScore> cleaned_view;  // map_cleaned.pcd, ground truth inside camera 2's view
+  // DynamicMap_Benchmark's rule (raw ground-truth points, kept when a map point lies within
+  // --map-tolerance) for the voxel map and the full-resolution map.
+  std::optional<MapScore> cleaned_raw_rule, full;
 };
 
 /// Segmenter names become directory names: each must be known, unique and path-safe.
@@ -165,15 +169,18 @@ slam::GroundTruthMap groundTruthAtEstimate(const KittiSequence& seq, const Pipel
   return gt;
 }
 
+/// How a map is scored: on its own voxel grid (map-eval's default), or by the benchmark's rule.
+enum class MapRule { kOwnVoxel, kRawPoints };
+
 std::optional<MapScore> scoreMapFile(const std::string& path, const KittiSequence& seq, const PipelineRunOutput& run,
                                      const std::vector<size_t>& frames, const CompareOptions& o,
-                                     const cv::Size& camera_view = {}) {
+                                     const cv::Size& camera_view = {}, MapRule rule = MapRule::kOwnVoxel) {
   if (!std::filesystem::is_regular_file(path)) return std::nullopt;
   auto [cloud, voxel] = readMap(path);
   slam::MapEvalConfig config;
   config.tolerance = o.map_tolerance;
   config.max_range = o.map_max_range;
-  config.voxel = voxel;  // the map's own grid, as map-eval's default
+  config.voxel = rule == MapRule::kOwnVoxel ? voxel : 0.0;
   const slam::GroundTruthMap gt = groundTruthAtEstimate(seq, run, frames, config, camera_view);
   MapScore m;
   m.file = path;
@@ -182,24 +189,8 @@ std::optional<MapScore> scoreMapFile(const std::string& path, const KittiSequenc
   return m;
 }
 
-/// The --segmenter-option items for one segmenter: "NAME:KEY=VALUE" goes to NAME only (as
-/// KEY=VALUE), "KEY=VALUE" to every segmenter. Malformed items are rejected by
-/// parseSegmenterOptions, which checkOptions() runs before any pipeline.
-std::vector<std::string> optionsFor(const std::string& segmenter, const std::vector<std::string>& items) {
-  std::vector<std::string> out;
-  for (const std::string& item : items) {
-    const auto colon = item.find(':');
-    if (colon != std::string::npos && colon < item.find('=')) {
-      if (item.compare(0, colon, segmenter) == 0 && colon == segmenter.size()) out.push_back(item.substr(colon + 1));
-    } else {
-      out.push_back(item);
-    }
-  }
-  return out;
-}
-
 void checkOptions(const std::vector<std::string>& segmenters, const std::vector<std::string>& items) {
-  for (const std::string& s : segmenters) parseSegmenterOptions(optionsFor(s, items));
+  for (const std::string& s : segmenters) parseSegmenterOptions(segmenterOptionItemsFor(s, items));
   for (const std::string& item : items) {
     const auto colon = item.find(':');
     if (colon != std::string::npos && colon < item.find('=') &&
@@ -224,7 +215,7 @@ SegmenterRun runOne(const CompareOptions& o, const KittiSequence& seq, const std
   p.sequence = o.sequence;
   p.mode = o.mode;
   p.segmenter = name;
-  p.segmenter_options = optionsFor(name, o.segmenter_options);
+  p.segmenter_options = segmenterOptionItemsFor(name, o.segmenter_options);
   p.config = o.config;
   p.frames = o.frames;
   p.image_variant = o.image_variant;
@@ -245,6 +236,9 @@ SegmenterRun runOne(const CompareOptions& o, const KittiSequence& seq, const std
     r.accumulated = scoreMapFile(slam::MapLayout::accumulatedPcd(p.map_out), seq, r.run, r.fused_frames, o);
     if (o.mode == "visual-lidar")
       r.cleaned_view = scoreMapFile(slam::MapLayout::cleanedPcd(p.map_out), seq, r.run, r.fused_frames, o, seq.imageSize());
+    r.cleaned_raw_rule =
+        scoreMapFile(slam::MapLayout::cleanedPcd(p.map_out), seq, r.run, r.fused_frames, o, {}, MapRule::kRawPoints);
+    r.full = scoreMapFile(slam::MapLayout::cleanedFullPcd(p.map_out), seq, r.run, r.fused_frames, o, {}, MapRule::kRawPoints);
   }
   spdlog::info("compare: {}: {} frames, {:.1f} ms/frame", name, r.run.poses_cam0.size(), r.run.mean_frame_ms);
   return r;
@@ -322,7 +316,8 @@ std::string formatTable(const CompareOptions& o, const KittiSequence& seq, const
     out += "maps: SA/DA/AA of map_cleaned.pcd vs the labelled scans of the fused keyframes at each run's estimated poses "
            "(tolerance " + TextTable::number(o.map_tolerance, 3) + " m or the map's voxel); *acc = map_accumulated.pcd, "
            "before the OctoMap step; *cam = map_cleaned.pcd vs the ground-truth points inside camera 2's image (what the "
-           "image segmenter sees)\n";
+           "image segmenter sees); *raw = map_cleaned.pcd and *full = map_cleaned_full.pcd (every kept fused point) under "
+           "DynamicMap_Benchmark's rule (raw ground-truth points, a map point within the tolerance)\n";
   else
     out += "maps: the sequence has no labels/: SA/DA skipped\n";
 
@@ -344,6 +339,10 @@ std::string formatTable(const CompareOptions& o, const KittiSequence& seq, const
     cols.push_back({"DAacc[%]", 2, [&runs](size_t i) { return pct(runs[i].accumulated, &slam::MapScores::da); }});
     cols.push_back({"SAcam[%]", 2, [&runs](size_t i) { return pct(runs[i].cleaned_view, &slam::MapScores::sa); }});
     cols.push_back({"DAcam[%]", 2, [&runs](size_t i) { return pct(runs[i].cleaned_view, &slam::MapScores::da); }});
+    cols.push_back({"SAraw[%]", 2, [&runs](size_t i) { return pct(runs[i].cleaned_raw_rule, &slam::MapScores::sa); }});
+    cols.push_back({"DAraw[%]", 2, [&runs](size_t i) { return pct(runs[i].cleaned_raw_rule, &slam::MapScores::da); }});
+    cols.push_back({"SAfull[%]", 2, [&runs](size_t i) { return pct(runs[i].full, &slam::MapScores::sa); }});
+    cols.push_back({"DAfull[%]", 2, [&runs](size_t i) { return pct(runs[i].full, &slam::MapScores::da); }});
   }
   cols.push_back({"ms/frame", 1, [&runs](size_t i) { return runs[i].run.mean_frame_ms; }});
   cols.push_back({"keyframes", 0, [&runs](size_t i) { return runs[i].run.report.value("keyframes", kNaN); }});
@@ -385,11 +384,15 @@ nlohmann::ordered_json mapJson(const std::optional<MapScore>& m) {
 ///                                                                    // (absent without ground truth)
 ///       "SA", "DA", "AA": num (percent, map_cleaned.pcd; null without labels),
 ///       "SA_accumulated", "DA_accumulated", "AA_accumulated": num (map_accumulated.pcd),
+///       "SA_raw_rule", "DA_raw_rule": num (map_cleaned.pcd under DynamicMap_Benchmark's rule: raw
+///                       ground-truth points, kept when a map point lies within map_tolerance_m),
+///       "SA_full", "DA_full": num (map_cleaned_full.pcd, the full-resolution map, same rule),
 ///       "SA_camera_view", "DA_camera_view": num (map_cleaned.pcd vs the ground-truth points
 ///                       inside camera 2's image; visual-lidar mode only, else null),
 ///       "map_frames": [int] (the fused keyframes: the scans in the map and in its ground truth),
 ///       "map_cleaned": {file, voxel_m, map_points, gt_static, gt_dynamic, static_kept,
-///                       dynamic_removed, SA, DA, AA, HA} | null, "map_accumulated", "map_cleaned_camera_view": same,
+///                       dynamic_removed, SA, DA, AA, HA} | null, "map_accumulated", "map_cleaned_camera_view",
+///                       "map_cleaned_raw_rule", "map_cleaned_full": same,
 ///       "mean_frame_ms": num, "wall_time_s": num, "keyframes": int,
 ///       "stage_mean_ms": {STAGE: num}   // foreground stages, and "bg:STAGE" for background ones
 ///       "dynamic_points": {mask_removed, cluster_removed, labelled}
@@ -437,10 +440,16 @@ nlohmann::ordered_json compareJson(const CompareOptions& o, const KittiSequence&
     s["AA_accumulated"] = score(r.accumulated, &slam::MapScores::aa);
     s["SA_camera_view"] = score(r.cleaned_view, &slam::MapScores::sa);
     s["DA_camera_view"] = score(r.cleaned_view, &slam::MapScores::da);
+    s["SA_raw_rule"] = score(r.cleaned_raw_rule, &slam::MapScores::sa);
+    s["DA_raw_rule"] = score(r.cleaned_raw_rule, &slam::MapScores::da);
+    s["SA_full"] = score(r.full, &slam::MapScores::sa);
+    s["DA_full"] = score(r.full, &slam::MapScores::da);
     s["map_frames"] = r.fused_frames;
     s["map_cleaned"] = mapJson(r.cleaned);
     s["map_accumulated"] = mapJson(r.accumulated);
     s["map_cleaned_camera_view"] = mapJson(r.cleaned_view);
+    s["map_cleaned_raw_rule"] = mapJson(r.cleaned_raw_rule);
+    s["map_cleaned_full"] = mapJson(r.full);
     s["mean_frame_ms"] = r.run.mean_frame_ms;
     s["wall_time_s"] = r.run.wall_s;
     s["keyframes"] = r.run.report.value("keyframes", 0);

@@ -174,7 +174,7 @@ Command addMapEvalCommand(CLI::App& root) {
   c.cli = root.add_subcommand("map-eval",
                               "Score a cleaned map against SemanticKITTI labels: SA (static kept), DA (dynamic "
                               "removed), AA = sqrt(SA*DA), as the DynamicMap_Benchmark");
-  c.cli->add_option("--map", opt->map, "Cleaned map (.pcd or .ply, world frame = camera 0 of frame 0)")->required();
+  c.cli->add_option("--map", opt->map, "Cleaned map (.pcd or .ply; world frame = the velodyne frame of frame 0, as riwslam's maps)")->required();
   c.cli->add_option("--sequence", opt->sequence, "KITTI sequence directory with velodyne/, labels/, calib.txt")
       ->required();
   c.cli->add_option("--poses", opt->poses, "Poses of the sequence's frames (KITTI format, T_world_cam0)")->required();

@@ -1,5 +1,7 @@
 #include "pipeline_runner.hpp"
 
+#include <riw/core/frame_range.hpp>
+
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
 #include <riw/core/interrupt.hpp>
@@ -17,28 +19,6 @@
 #include "segmenters.hpp"
 
 namespace riw::app {
-
-std::pair<size_t, size_t> parseFrameRange(const std::string& text, size_t n) {
-  if (text.empty()) return {0, n};
-  const auto colon = text.find(':');
-  if (colon == std::string::npos) throw Error("--frames '" + text + "': expected A:B");
-  auto parse = [&](const std::string& s, size_t fallback) -> size_t {
-    if (s.empty()) return fallback;
-    size_t used = 0;
-    long long v = -1;
-    try {
-      v = std::stoll(s, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != s.size() || v < 0) throw Error("--frames '" + text + "': '" + s + "' is not a frame number");
-    return static_cast<size_t>(v);
-  };
-  const size_t begin = parse(text.substr(0, colon), 0);
-  const size_t end = std::min(parse(text.substr(colon + 1), n), n);
-  if (begin >= end) throw Error("--frames '" + text + "': empty range (the sequence has " + std::to_string(n) + " frames)");
-  return {begin, end};
-}
 
 slam::PipelineConfig loadPipelineConfig(const std::string& path, const std::string& mode) {
   slam::PipelineConfig config;

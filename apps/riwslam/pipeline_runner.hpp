@@ -38,8 +38,6 @@ struct PipelineRunOutput {
   double mean_frame_ms = 0;      // wall time per frame, background work included
 };
 
-/// Frames "A:B" of a sequence with n frames -> [begin, end). Throws riw::Error when invalid.
-std::pair<size_t, size_t> parseFrameRange(const std::string& text, size_t num_frames);
 /// The pipeline config from a YAML file (all defaults for ""), mode overridden by `mode`.
 slam::PipelineConfig loadPipelineConfig(const std::string& path, const std::string& mode);
 

@@ -4,6 +4,4 @@
 
 namespace riw::app {
 SegmenterRegistry makeSegmenterRegistry();
-/// Parses "key=value" strings (from --segmenter-option) into options; throws on a bad item.
-SegmenterOptions parseSegmenterOptions(const std::vector<std::string>& items);
 }  // namespace riw::app

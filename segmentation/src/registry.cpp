@@ -59,4 +59,27 @@ std::unique_ptr<MotionSegmenter> SegmenterRegistry::createBesidePipeline(const s
   return create(name, besidePipelineOptions(name, std::move(options)));
 }
 
+SegmenterOptions parseSegmenterOptions(const std::vector<std::string>& items) {
+  SegmenterOptions o;
+  for (const auto& item : items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) throw Error("--segmenter-option expects KEY=VALUE, got '" + item + "'");
+    o[item.substr(0, eq)] = item.substr(eq + 1);
+  }
+  return o;
+}
+
+std::vector<std::string> segmenterOptionItemsFor(const std::string& segmenter, const std::vector<std::string>& items) {
+  std::vector<std::string> out;
+  for (const std::string& item : items) {
+    const auto colon = item.find(':');
+    if (colon != std::string::npos && colon < item.find('=')) {
+      if (item.compare(0, colon, segmenter) == 0 && colon == segmenter.size()) out.push_back(item.substr(colon + 1));
+    } else {
+      out.push_back(item);
+    }
+  }
+  return out;
+}
+
 }  // namespace riw

@@ -73,7 +73,7 @@ TEST_F(CliRunPipeline, OracleMasksRemovePointsAndMapsAreWritten) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto report = nlohmann::json::parse(test::readFile(out("oracle.report.json")));
   EXPECT_GT(report["dynamic_points"]["mask_removed"].get<int>(), 100);
-  for (const char* f : {"map_cleaned.pcd", "map_cleaned.ply", "map_accumulated.pcd", "octomap.bt",
+  for (const char* f : {"map_cleaned.pcd", "map_cleaned.ply", "map_cleaned_full.pcd", "map_accumulated.pcd", "octomap.bt",
                         "removed_points.pcd", "map_topview.png", "pcd/000000.pcd"})
     EXPECT_GT(fs::exists(maps + "/" + f) ? fs::file_size(maps + "/" + f) : 0u, 100u) << f;
   // The cleaned map scores against the labels with the poses it was built with.
@@ -92,6 +92,20 @@ TEST_F(CliRunPipeline, OracleMasksRemovePointsAndMapsAreWritten) {
                           out("oracle.txt") + " --keyframes " + maps + "/pcd --json");
   ASSERT_EQ(raw.exit_code, 0) << raw.err;
   EXPECT_GT(scores["DA"].get<double>(), nlohmann::json::parse(raw.out)["DA"].get<double>() + 10.0);
+  // DynamicMap_Benchmark's own rule (raw ground-truth points, a map point within 0.05 m) scores
+  // the 0.1 m voxel map low for storage alone; the full-resolution map (every kept fused point)
+  // scores the cleaning: about the voxel map's SA on its own grid, with the same cleaning.
+  auto mapEval = [&](const std::string& map, const std::string& extra) {
+    const auto r = runCli("map-eval --map " + maps + "/" + map + " --sequence " + seq() + " --poses " + out("oracle.txt") +
+                          " --keyframes " + maps + "/pcd --json" + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+  };
+  const auto full = mapEval("map_cleaned_full.pcd", "");
+  const auto voxel_raw_rule = mapEval("map_cleaned.pcd", " --voxel 0");
+  EXPECT_GT(full["SA"].get<double>(), voxel_raw_rule["SA"].get<double>() + 3.0);
+  EXPECT_NEAR(full["SA"].get<double>(), scores["SA"].get<double>(), 1.5);
+  EXPECT_GT(full["DA"].get<double>(), 70.0);
 }
 
 TEST_F(CliRunPipeline, TruncatedScanStopsWithPartialPosesOrIsSkipped) {

@@ -22,14 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::errorOf;
 
 SegmentationDataset openWith(const std::string& root, const std::string& subset, const std::string& split) {
   SegmentationDatasetOptions o;

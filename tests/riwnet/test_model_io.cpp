@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <fstream>
+#include <random>
 
 #include "riwnet_test_models.hpp"
 #include "test_support.hpp"
@@ -77,6 +78,44 @@ TEST(ModelIo, FilesThatAreNotModelsGiveOneLine) {
   saveStateDict(*net, dir.file("state.pt"));
   EXPECT_EQ(errorOf([&] { loadModel(dir.file("state.pt")); }),
             dir.file("state.pt") + ": not a RiWNet model file (no format 'riwnet' entry)");
+}
+
+TEST(ModelIo, CorruptedModelFilesLoadOrFailWithOneLineNamingTheFile) {
+  // The model-file reader's fuzz test (libFuzzer would need LibTorch built with the sanitizers):
+  // seeded bit flips, zeroed runs and truncations of a real model file either load (damage in
+  // tensor data) or fail with one riw::Error line naming the file; nothing else may escape.
+  ::riw::test::TempDir dir;
+  RiWNet net(tinyConfig());
+  saveModel(*net, dir.file("m.pt"));
+  const std::string good = ::riw::test::readFile(dir.file("m.pt"));
+  ASSERT_GT(good.size(), 1000u);
+  std::mt19937 rng(5);
+  const std::string path = dir.file("bad.pt");
+  int refused = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    std::string bad = good;
+    const size_t at = rng() % bad.size();
+    switch (trial % 3) {
+      case 0:
+        for (int k = 0; k < 8; ++k) bad[(at + 997 * k) % bad.size()] ^= static_cast<char>(1 << (rng() % 8));
+        break;
+      case 1:
+        std::fill(bad.begin() + static_cast<long>(at), bad.begin() + static_cast<long>(std::min(bad.size(), at + 64)), '\0');
+        break;
+      default:
+        bad.resize(at);
+    }
+    ::riw::test::writeFile(path, bad);
+    try {
+      loadModel(path);
+    } catch (const riw::Error& e) {
+      ++refused;
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+  }
+  EXPECT_GE(refused, 50);  // every truncation at least
 }
 
 /// BGR uint8 image from an RGB [1,3,H,W] tensor in [0,1], and back exactly as the segmenter reads it.

@@ -2,11 +2,13 @@
 // the road under the sensor; the cleaned map holds no box points.
 #include <riw/core/error.hpp>
 #include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/map/voxel_grid.hpp>
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
 #include <cmath>
+#include <set>
 
 #include "test_support.hpp"
 
@@ -83,6 +85,45 @@ TEST_P(MapFusionCarving, ABoxThatMovedAwayEndsFreeAndLeavesTheCleanedMap) {
   }
   EXPECT_GT(box_before, 100u);
   EXPECT_GE(wall_after, wall_before * 99 / 100);
+}
+
+TEST(MapFusionFullResolution, KeepsEveryFusedPointOfTheKeptVoxelsAndNoneOfTheBox) {
+  MapFusionConfig config = testConfig();
+  MapFusion fusion(config);
+  const Eigen::Vector3f first(0.f, 0.f, 0.8f);
+  const PointCloud with_box = wallScan(first, true);
+  fusion.insertWorld(with_box, first.cast<double>());
+  size_t wall_points = 0;
+  for (const auto& p : with_box.xyz) wall_points += p.x() > 15.f;
+  const size_t box_points = with_box.size() - wall_points;
+  const Eigen::Vector3f later[] = {{1.f, 0.f, 0.8f}, {2.f, 0.3f, 0.8f}, {3.f, -0.3f, 0.9f},
+                                   {4.f, 0.f, 0.7f}, {5.f, 0.2f, 0.8f}, {6.f, -0.2f, 0.8f}};
+  for (const Eigen::Vector3f& o : later) {
+    const PointCloud scan = wallScan(o, false);
+    wall_points += scan.size();
+    fusion.insertWorld(scan, o.cast<double>());
+  }
+  // Every point went in as given (the 0.05 m grid of the scans is finer than the 0.1 m voxels).
+  EXPECT_EQ(fusion.numFullResolutionPoints(), wall_points + box_points);
+  const MapCleaning cleaning = fusion.clean();
+  EXPECT_GT(cleaning.cleaned_full.size(), 5 * cleaning.cleaned.size());  // several scans per voxel
+  // A full-resolution point is kept exactly when its voxel's centroid is.
+  const float inv = static_cast<float>(1.0 / config.map_voxel);
+  std::set<uint64_t> kept;
+  for (const auto& p : cleaning.cleaned.xyz) kept.insert(packVoxelKey(voxelKeyOf(p, inv)));
+  size_t kept_wall = 0;
+  for (const auto& p : cleaning.cleaned_full.xyz) {
+    EXPECT_GT(p.x(), 15.f) << "box point left in the full-resolution map";
+    EXPECT_TRUE(kept.count(packVoxelKey(voxelKeyOf(p, inv))));
+    ++kept_wall;
+  }
+  EXPECT_GE(kept_wall, wall_points * 99 / 100);
+  // Without full_resolution nothing is kept.
+  config.full_resolution = false;
+  MapFusion lean(config);
+  lean.insertWorld(with_box, first.cast<double>());
+  EXPECT_EQ(lean.numFullResolutionPoints(), 0u);
+  EXPECT_TRUE(lean.clean().cleaned_full.empty());
 }
 
 // One ray per occupied leaf, and one per 0.4 m cell (fewer rays, every leaf still a hit).

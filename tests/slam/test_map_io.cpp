@@ -21,6 +21,7 @@ namespace riw::slam {
 namespace {
 
 using ::testing::HasSubstr;
+using test::errorOf;
 
 PointCloud sampleCloud(size_t n) {
   PointCloud c;
@@ -28,15 +29,6 @@ PointCloud sampleCloud(size_t n) {
     c.push({0.37f * static_cast<float>(i), -1.25f + 0.001f * static_cast<float>(i * i), 3.0f / static_cast<float>(i + 1)},
            0.01f * static_cast<float>(i));
   return c;
-}
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 std::vector<std::string> headerLines(const std::string& bytes) {
@@ -124,7 +116,7 @@ TEST(PcdIo, BadFilesGiveOneLineErrorsNamingFileAndLine) {
   test::writeFile(dir.file("t.pcd"), full.substr(0, full.size() - 5));
   EXPECT_THAT(errorOf([&] { readPcd(dir.file("t.pcd")); }), HasSubstr("truncated"));
   test::writeFile(dir.file("c.pcd"), "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA binary_compressed\n");
-  EXPECT_THAT(errorOf([&] { readPcd(dir.file("c.pcd")); }), HasSubstr("c.pcd:5: DATA binary_compressed"));
+  EXPECT_THAT(errorOf([&] { readPcd(dir.file("c.pcd")); }), HasSubstr("c.pcd:6: binary_compressed data has no size words"));
   test::writeFile(dir.file("n.pcd"), "FIELDS a b\nSIZE 4 4\nTYPE F F\nPOINTS 0\nDATA ascii\n");
   EXPECT_THAT(errorOf([&] { readPcd(dir.file("n.pcd")); }), HasSubstr("lacks x, y or z"));
   test::writeFile(dir.file("a.pcd"), "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n1 2\n");
@@ -164,7 +156,7 @@ TEST(PlyIo, HugeVertexCountsAreTruncationErrors) {
                                            "property float z\nend_header\n0 0 0\n");
     const std::string e = errorOf([&] { readPly(dir.file("h.ply")); });
     EXPECT_THAT(e, HasSubstr(dir.file("h.ply"))) << binary;
-    EXPECT_THAT(e, ::testing::AnyOf(HasSubstr("truncated"), HasSubstr("ascii data ends after 1 vertices"))) << binary;
+    EXPECT_THAT(e, ::testing::AnyOf(HasSubstr("truncated"), HasSubstr("ascii data ends after 1 of"))) << binary;
   }
 }
 
@@ -184,8 +176,20 @@ TEST(PlyIo, BinaryRoundTripAndAsciiFiles) {
   const PointCloud b = readPly(dir.file("b.ply"));
   ASSERT_EQ(b.size(), 2u);
   EXPECT_EQ(b.xyz[1], Eigen::Vector3f(-1, -2, -3.5f));
-  test::writeFile(dir.file("c.ply"), "ply\nformat binary_big_endian 1.0\nend_header\n");
+  test::writeFile(dir.file("c.ply"), "ply\nformat binary_middle_endian 1.0\nend_header\n");
   EXPECT_THAT(errorOf([&] { readPly(dir.file("c.ply")); }), HasSubstr("c.ply:2: unsupported PLY format"));
+  // Big-endian binary (older tools write it): PCL swaps the bytes.
+  std::string be = "ply\nformat binary_big_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                   "property float z\nend_header\n";
+  for (const float v : {1.5f, -2.f, 4.25f}) {
+    uint32_t bits = 0;
+    std::memcpy(&bits, &v, 4);
+    for (int k = 3; k >= 0; --k) be.push_back(static_cast<char>((bits >> (8 * k)) & 0xff));
+  }
+  test::writeFile(dir.file("be.ply"), be);
+  const PointCloud big = readPly(dir.file("be.ply"));
+  ASSERT_EQ(big.size(), 1u);
+  EXPECT_EQ(big.xyz[0], Eigen::Vector3f(1.5f, -2.f, 4.25f));
   EXPECT_THAT(errorOf([&] { readPointFile(dir.file("x.xyz")); }), HasSubstr("x.xyz"));
 }
 

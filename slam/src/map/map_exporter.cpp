@@ -13,7 +13,7 @@
 namespace riw::slam {
 
 void MapExportConfig::read(ConfigReader& section) {
-  section.get("ply", ply).get("accumulated", accumulated).get("octomap", octomap);
+  section.get("ply", ply).get("accumulated", accumulated).get("octomap", octomap).get("full_resolution", full_resolution);
   ConfigReader v = section.section("top_view");
   view.read(v);
 }
@@ -74,6 +74,12 @@ MapExportSummary MapExporter::writeMaps(const MapFusion& fusion, const PointClou
   summary.visibility_removed_points = cleaning.visibility_removed.size();
   writePcd(MapLayout::cleanedPcd(dir_), cleaned, map_options);
   if (config_.ply) writePly(MapLayout::cleanedPly(dir_), cleaned);
+  std::error_code ec;  // a full map of an earlier run would not match this one's
+  std::filesystem::remove(MapLayout::cleanedFullPcd(dir_), ec);
+  if (config_.full_resolution && fusion.config().full_resolution) {
+    summary.cleaned_full_points = cleaning.cleaned_full.size();
+    writePcd(MapLayout::cleanedFullPcd(dir_), cleaning.cleaned_full);
+  }
   if (config_.accumulated) {
     const PointCloud all = fusion.accumulatedMap();
     summary.accumulated_points = all.size();

@@ -25,7 +25,8 @@ void MapFusionConfig::read(ConfigReader& section) {
       .get("clamp_max", clamp_max, 0.5, 1.0)
       .get("free_margin", free_margin, 0.0, 10.0)
       .get("ray_voxel", ray_voxel, 0.0, 10.0)
-      .get("ground_without_rays", ground_without_rays);
+      .get("ground_without_rays", ground_without_rays)
+      .get("full_resolution", full_resolution);
   ConfigReader g = section.section("ground");
   ground.read(g);
   ConfigReader v = section.section("visibility");
@@ -56,6 +57,8 @@ struct MapFusion::State {
   std::vector<double> accumulated_intensity;
   std::vector<uint32_t> accumulated_count;
   std::vector<uint32_t> accumulated_ground;       // points classified ground per slot
+  PointCloud full_points;                         // full_resolution: every fused point ...
+  std::vector<uint32_t> full_slot;                // ... and its map voxel's slot
   float inv_map_voxel;
   size_t scans = 0;
   bool movingEnabled() const { return config.visibility.enabled && config.moving.enabled; }
@@ -73,6 +76,10 @@ struct MapFusion::State {
     accumulated_sum[slot] += p.cast<double>();
     accumulated_intensity[slot] += intensity;
     ++accumulated_count[slot];
+    if (config.full_resolution) {
+      full_points.push(p, intensity);
+      full_slot.push_back(slot);
+    }
   }
   /// A map voxel is ground when most of its points were classified ground.
   bool isGroundVoxel(size_t slot) const { return 2 * accumulated_ground[slot] > accumulated_count[slot]; }
@@ -269,15 +276,22 @@ MapCleaning MapFusion::clean() const {
       out.visibility.ms += watch.elapsedMs();
     }
   }
+  std::vector<uint8_t> kept(all.size());
   for (size_t i = 0; i < all.size(); ++i) {
-    PointCloud& to = !occupied[i] ? out.octomap_removed : (!dynamic.empty() && dynamic[i]) ? out.visibility_removed
-                                                                                              : out.cleaned;
+    kept[i] = occupied[i] && (dynamic.empty() || !dynamic[i]);
+    PointCloud& to = !occupied[i] ? out.octomap_removed : kept[i] ? out.cleaned : out.visibility_removed;
     to.push(all.xyz[i], all.intensity[i]);
   }
+  // The full-resolution map keeps a fused point exactly when its voxel was kept.
+  const PointCloud& full = s_->full_points;
+  for (size_t i = 0; i < full.size(); ++i)
+    if (kept[s_->full_slot[i]]) out.cleaned_full.push(full, i);
   return out;
 }
 
 PointCloud MapFusion::cleanedMap() const { return clean().cleaned; }
+
+size_t MapFusion::numFullResolutionPoints() const { return s_->full_points.size(); }
 
 PointCloud MapFusion::octomapCleanedMap() const {
   const PointCloud all = accumulatedMap();

@@ -32,6 +32,13 @@ class MotionSegmenter {
 using SegmenterOptions = std::map<std::string, std::string>;
 using SegmenterFactory = std::function<std::unique_ptr<MotionSegmenter>(const SegmenterOptions&)>;
 
+/// --segmenter-option items "KEY=VALUE" -> options (a later key wins). Throws riw::Error
+/// quoting an item without '=' or with an empty key.
+SegmenterOptions parseSegmenterOptions(const std::vector<std::string>& items);
+/// The items for one segmenter of several (compare): "NAME:KEY=VALUE" goes to NAME only (as
+/// KEY=VALUE), "KEY=VALUE" to every segmenter.
+std::vector<std::string> segmenterOptionItemsFor(const std::string& segmenter, const std::vector<std::string>& items);
+
 /// Name -> factory. An explicit object (no global state): apps build one and let each plugin
 /// library add its segmenters with its own register function.
 class SegmenterRegistry {

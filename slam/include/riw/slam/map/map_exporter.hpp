@@ -1,6 +1,10 @@
 #pragma once
 // `--map-out DIR`: writes the maps of a run, all atomically.
-//   DIR/map_cleaned.pcd, DIR/map_cleaned.ply  cleaned point map (world frame)
+//   DIR/map_cleaned.pcd, DIR/map_cleaned.ply  cleaned point map (world frame, one centroid per
+//                                             map voxel)
+//   DIR/map_cleaned_full.pcd                  the same cleaning at full resolution: every fused
+//                                             scan point whose voxel was kept (what
+//                                             DynamicMap_Benchmark's tools score)
 //   DIR/map_accumulated.pcd                   the map before the OctoMap step (optional)
 //   DIR/octomap.bt                            the octree (OctoMap binary)
 //   DIR/removed_points.pcd                    every point the dynamic filter or the map's
@@ -10,7 +14,8 @@
 //                                             DynamicMap_Benchmark layout (binary PCD, fields
 //                                             x y z intensity, VIEWPOINT = sensor pose as
 //                                             tx ty tz qw qx qy qz, named by frame index)
-// Point maps carry a "# riwslam voxel_size S" header comment that map-eval reads.
+// World frame: the velodyne frame of the first processed frame. Voxel maps carry a
+// "# riwslam voxel_size S" header comment that map-eval reads; the full-resolution map has none.
 #include <riw/core/point_cloud.hpp>
 #include <riw/core/se3.hpp>
 #include <riw/slam/map/top_view.hpp>
@@ -31,21 +36,24 @@ struct MapExportConfig {
   bool accumulated = true;
   bool octomap = true;
   bool top_view = true;
+  bool full_resolution = true;  // map_cleaned_full.pcd (when the fusion kept its points)
   TopViewConfig view;  // section "top_view"
 
-  /// Keys: ply, accumulated, octomap, top_view (section).
+  /// Keys: ply, accumulated, octomap, full_resolution, top_view (section).
   void read(ConfigReader& section);
 };
 
 struct MapExportSummary {
   size_t cleaned_points = 0, accumulated_points = 0, removed_points = 0;
   size_t visibility_removed_points = 0;  // of removed_points: seen through by stored scans
+  size_t cleaned_full_points = 0;        // map_cleaned_full.pcd
 };
 
 /// File names inside the output directory.
 struct MapLayout {
   static std::string cleanedPcd(const std::string& dir) { return dir + "/map_cleaned.pcd"; }
   static std::string cleanedPly(const std::string& dir) { return dir + "/map_cleaned.ply"; }
+  static std::string cleanedFullPcd(const std::string& dir) { return dir + "/map_cleaned_full.pcd"; }
   static std::string accumulatedPcd(const std::string& dir) { return dir + "/map_accumulated.pcd"; }
   static std::string octomap(const std::string& dir) { return dir + "/octomap.bt"; }
   static std::string removedPcd(const std::string& dir) { return dir + "/removed_points.pcd"; }

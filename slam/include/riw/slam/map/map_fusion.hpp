@@ -53,6 +53,10 @@ struct MapFusionConfig {
   /// Moving car-sized clusters between the stored scans (moving_clusters.hpp); their map points
   /// are removed with the visibility step (needs visibility.enabled).
   MovingClusterConfig moving;   // section "moving"
+  /// Keep every fused point (world frame, ~20 bytes each) for the full-resolution cleaned map
+  /// (MapCleaning::cleaned_full): DynamicMap_Benchmark scores raw points (a ground-truth point is
+  /// kept when a map point lies within 0.05 m), which a 0.1 m voxel map fails by storage alone.
+  bool full_resolution = true;
 
   /// Keys as the fields above; "ground", "visibility" and "moving" are sub-sections.
   void read(ConfigReader& section);
@@ -73,6 +77,9 @@ struct MapCleaning {
   PointCloud visibility_removed;  // occupied, but seen through by the stored scans or inside moving clusters
   VisibilityStats visibility;
   MovingClusterStats moving;      // removed: by the moving-cluster test (some also seen through)
+  /// Every fused point whose map voxel is in `cleaned` (world frame, as fused; empty unless
+  /// MapFusionConfig::full_resolution).
+  PointCloud cleaned_full;
 };
 
 class MapFusion {
@@ -101,6 +108,8 @@ class MapFusion {
 
   /// Everything inserted, one centroid per map voxel (intensity averaged).
   PointCloud accumulatedMap() const;
+  /// Every fused point as inserted (empty unless full_resolution).
+  size_t numFullResolutionPoints() const;
   /// The accumulated map split by the cleaning steps (OctoMap, then visibility when enabled).
   MapCleaning clean() const;
   /// clean().cleaned: the accumulated points whose octree leaf is occupied now and, with
