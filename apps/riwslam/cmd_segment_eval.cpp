@@ -86,6 +86,7 @@ int runDatasetEval(const SegmentEvalOptions& o) {
                 scoredName(o).c_str(), o.data.c_str(), o.split.c_str());
     TextTable table({"subset", "P (%)", "R (%)", "F (%)", "IoU (%)", "frames", "instances"});
     table.setFirstColumnWidth(14);
+    table.setMinColumnWidth(8);
     for (size_t g = 0; g < subsets.size(); ++g) {
       const InstanceMetrics& m = scores[g];
       table.addRow({subsets[g], TextTable::number(100.0 * m.precision(), 2), TextTable::number(100.0 * m.recall(), 2),

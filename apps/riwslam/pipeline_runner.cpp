@@ -14,6 +14,7 @@
 #include <spdlog/spdlog.h>
 
 #include <future>
+#include <optional>
 
 #include "commands.hpp"  // Interrupted
 #include "segmenters.hpp"
@@ -256,11 +257,21 @@ PipelineRunOutput runPipeline(const PipelineRunOptions& o) {
   out.poses_cam0 = pipeline.posesCam0();
   out.poses_velo = pipeline.posesVelodyne();
   out.mean_frame_ms = out.poses_cam0.empty() ? 0 : 1000.0 * out.wall_s / out.poses_cam0.size();
+  std::optional<slam::MapExportSummary> maps;
   if (exporter && pipeline.fusion()) {
-    const slam::MapExportSummary s = exporter->writeMaps(*pipeline.fusion(), pipeline.removedPointsWorld());
-    spdlog::info("maps in {}: {} cleaned points, {} removed", o.map_out, s.cleaned_points, s.removed_points);
+    maps = exporter->writeMaps(*pipeline.fusion(), pipeline.removedPointsWorld());
+    spdlog::info("maps in {}: {} cleaned points, {} removed", o.map_out, maps->cleaned_points, maps->removed_points);
   }
   out.report = buildReport(o, pipeline, seq, begin, out.wall_s, load);
+  if (maps)
+    out.report["maps"] = {{"fused_scans", pipeline.fusion()->numScans()},
+                          {"cleaned_points", maps->cleaned_points},
+                          {"cleaned_full_points", maps->cleaned_full_points},
+                          {"accumulated_points", maps->accumulated_points},
+                          {"removed_points", maps->removed_points}};
+  // Peak memory of the whole process so far (the map grows with the fused scans; per-frame
+  // records are a few hundred bytes each).
+  out.report["peak_rss_mb"] = peakRssMb();
   return out;
 }
 

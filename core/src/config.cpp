@@ -75,7 +75,9 @@ void ConfigReader::failKey(const std::string& key, const std::string& msg) const
 void ConfigReader::checkUnknown(const YAML::Node& node, const std::string& prefix) const {
   if (!node || !node.IsMap()) return;
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    // A key that is itself a map or a list ({a: 1}: 2) has no name to look up.
+    if (!kv.first.IsScalar()) throwFileError(source_, lineOf(kv.first), "a key must be a plain name, not a map or list");
+    const std::string key = kv.first.Scalar();
     const std::string full = prefix.empty() ? key : prefix + "." + key;
     if (!read_->count(full)) throwFileError(source_, lineOf(kv.first), "unknown key '" + full + "'");
     if (read_->count("section:" + full)) checkUnknown(kv.second, full);

@@ -21,7 +21,7 @@ void TextTable::addRow(std::vector<std::string> cells) {
 std::string TextTable::render() const {
   std::vector<size_t> width(headers_.size());
   for (size_t c = 0; c < headers_.size(); ++c) {
-    width[c] = headers_[c].size();
+    width[c] = std::max(headers_[c].size(), c > 0 ? min_width_ : size_t{0});
     for (const auto& row : rows_) width[c] = std::max(width[c], row[c].size());
   }
   width[0] = std::max(width[0], first_width_);

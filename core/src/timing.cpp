@@ -1,5 +1,7 @@
 #include <riw/core/timing.hpp>
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -41,6 +43,12 @@ nlohmann::json StageTimings::toJson() const {
     j[name] = {{"mean_ms", s.mean}, {"median_ms", s.median}, {"max_ms", s.max}, {"count", s.count}};
   }
   return j;
+}
+
+double peakRssMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
 }
 
 }  // namespace riw

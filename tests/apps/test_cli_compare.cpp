@@ -65,13 +65,19 @@ double number(const std::string& field) {
 TEST_F(CliCompare, TableListsBothSegmentersWithNumericMetrics) {
   ASSERT_EQ(compare_.exit_code, 0) << compare_.err;
   EXPECT_EQ(test::readFile(out() + "/compare.txt"), compare_.out);
-  const std::string header = "t_err[%]  r_err[deg/100m]  RPE1 t[m]  RPE1 r[deg]  RPEd t[m]  ATE[m]  SA[%]  DA[%]  AA[%]";
-  EXPECT_NE(compare_.out.find(header), std::string::npos) << compare_.out;
+  // The header names the columns in this order (each column as wide as its widest cell).
+  const std::vector<std::string> header = tableRow(compare_.out, "segmenter");
+  const std::vector<std::string> expected = {"segmenter", "t_err[%]", "r_err[deg/100m]", "RPE1", "t[m]", "RPE1", "r[deg]",
+                                             "RPEd", "t[m]", "ATE[m]", "SA[%]", "DA[%]", "AA[%]", "SAacc[%]", "DAacc[%]",
+                                             "SAcam[%]", "DAcam[%]", "SAraw[%]", "DAraw[%]", "SAfull[%]", "DAfull[%]",
+                                             "ms/frame", "keyframes"};
+  EXPECT_EQ(header, expected) << compare_.out;
   const nlohmann::json j = nlohmann::json::parse(test::readFile(out() + "/compare.json"));
   for (const std::string name : {"none", "oracle"}) {
     const std::vector<std::string> row = tableRow(compare_.out, name);
-    // segmenter, 6 trajectory columns, SA DA AA SAacc DAacc SAcam DAcam, ms/frame, keyframes
-    ASSERT_EQ(row.size(), 16u) << compare_.out;
+    // segmenter, 6 trajectory columns, SA DA AA SAacc DAacc SAcam DAcam SAraw DAraw SAfull DAfull,
+    // ms/frame, keyframes
+    ASSERT_EQ(row.size(), 20u) << compare_.out;
     for (size_t i = 1; i < row.size(); ++i) EXPECT_NO_THROW(number(row[i])) << name << " column " << i << ": " << row[i];
     // The table shows the JSON's numbers.
     const nlohmann::json& s = j.at("segmenters").at(name);

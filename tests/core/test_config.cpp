@@ -68,6 +68,9 @@ TEST(ConfigReader, ReadsPresentValuesAndKeepsOthers) {
 TEST(ConfigReader, UnknownKeyNamesFileLineAndKey) {
   EXPECT_EQ(errorOf("voxel: 0.3\nvoxle: 0.2\n"), "run.yaml:2: unknown key 'voxle'");
   EXPECT_EQ(errorOf("voxel: 0.3\nlidar:\n  beams: 16\n  bemas: 3\n"), "run.yaml:4: unknown key 'lidar.bemas'");
+  // fuzz_pipeline_config: a map as a key threw yaml-cpp's TypedBadConversion past every handler.
+  EXPECT_EQ(errorOf("voxel: 0.3\n{beams: 2}: 1\n"), "run.yaml:2: a key must be a plain name, not a map or list");
+  EXPECT_EQ(errorOf("{voxel: 0.3, [1, 2]: x}\n"), "run.yaml:1: a key must be a plain name, not a map or list");
 }
 
 TEST(ConfigReader, RangeAndTypeErrorsNameTheLine) {

@@ -23,6 +23,8 @@ TEST(TextTable, FirstColumnWidthAndWideCellsWidenTheHeader) {
   t.setFirstColumnWidth(4);
   t.addRow({"a", "12345"});
   EXPECT_EQ(t.render(), "x         v\na     12345\n");
+  t.setMinColumnWidth(7);
+  EXPECT_EQ(t.render(), "x           v\na       12345\n");
   EXPECT_EQ(t.numRows(), 1u);
 }
 

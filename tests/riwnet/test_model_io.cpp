@@ -111,7 +111,7 @@ TEST(ModelIo, CorruptedModelFilesLoadOrFailWithOneLineNamingTheFile) {
     } catch (const riw::Error& e) {
       ++refused;
       const std::string msg = e.what();
-      EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
+      EXPECT_EQ(msg.rfind(path, 0), 0u) << msg;  // "FILE: ..." or "FILE (config):LINE: ..."
       EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
     }
   }

@@ -93,7 +93,7 @@ TEST_F(SegmentCli, SegmentEvalTableWithChosenSubsetsAndSplit) {
   std::getline(out, clear);
   EXPECT_FALSE(std::getline(out, extra));
   EXPECT_NE(title.find("split all"), std::string::npos) << title;
-  EXPECT_EQ(header, "subset            P (%)    R (%)    F (%)  IoU (%)   frames  instances");
+  EXPECT_EQ(header, "subset             P (%)     R (%)     F (%)   IoU (%)    frames  instances");
   for (const auto& [row, name] : {std::pair{fog, "fog"}, std::pair{clear, "clear"}}) {
     std::istringstream cells(row);
     std::string subset;

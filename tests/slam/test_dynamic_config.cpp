@@ -5,6 +5,7 @@
 #include <riw/slam/map/map_evaluation.hpp>
 #include <riw/slam/map/map_exporter.hpp>
 #include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/pipeline/pipeline.hpp>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -58,6 +59,37 @@ TEST(MapConfigs, UnknownKeysAndOutOfRangeValuesNameTheFile) {
   ConfigReader range = ConfigReader::fromString("cluster_mask_fraction: 1.5\n", "r.yaml");
   DynamicFilterConfig filter;
   EXPECT_THROW(filter.read(range), Error);
+}
+
+TEST(PipelineConfigs, ChoicesCheckedAfterReadingNameTheFileAndLine) {
+  // fuzz_pipeline_config's first find: "loss:" with no value read as 'null' and failed with
+  // "registration.loss must be ..." and no file; rings.mode, alignment.max_iterations and the
+  // top view's up_axis were checked the same way.
+  auto errorFor = [](const std::string& yaml) {
+    try {
+      ConfigReader reader = ConfigReader::fromString(yaml, "run.yaml");
+      PipelineConfig::fromConfig(reader);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  using ::testing::HasSubstr;
+  EXPECT_THAT(errorFor("mode: lidar\nlidar:\n  registration:\n    loss:\n"), HasSubstr("run.yaml:"));
+  EXPECT_THAT(errorFor("mode: lidar\nlidar:\n  registration:\n    loss:\n"), HasSubstr("'lidar.registration.loss' = 'null'"));
+  EXPECT_THAT(errorFor("lidar:\n  registration:\n    loss: l2\n"), HasSubstr("huber"));
+  EXPECT_THAT(errorFor("lidar:\n  rings:\n    mode: spiral\n"), HasSubstr("run.yaml:3"));
+  EXPECT_THAT(errorFor("visual:\n  alignment:\n    max_iterations: []\n"), HasSubstr("run.yaml:"));
+  EXPECT_THAT(errorFor("visual:\n  alignment:\n    max_iterations: [5, 2000]\n"), HasSubstr("run.yaml:3"));
+  EXPECT_EQ(errorFor("lidar:\n  registration:\n    loss: cauchy\n"), "");
+  ConfigReader view = ConfigReader::fromString("top_view:\n  up_axis: w\n", "export.yaml");
+  MapExportConfig exporter;
+  try {
+    exporter.read(view);
+    FAIL() << "up_axis w accepted";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("export.yaml"));
+  }
 }
 
 }  // namespace

@@ -254,12 +254,10 @@ LidarOdometryConfig LidarOdometryConfig::fromConfig(ConfigReader reader) {
       .get("max_range", c.preprocess.max_range, 0.0, 10000.0)
       .get("drop_dynamic", c.preprocess.drop_dynamic);
   reader.section("rings")
-      .get("mode", c.rings.mode)
+      .getChoice("mode", c.rings.mode, {"auto", "order", "elevation"})
       .get("num_rings", c.rings.num_rings, 1, 1024)
       .get("fov_up_deg", c.rings.fov_up_deg, -90.0, 90.0)
       .get("fov_down_deg", c.rings.fov_down_deg, -90.0, 90.0);
-  if (c.rings.mode != "auto" && c.rings.mode != "order" && c.rings.mode != "elevation")
-    throw Error("rings.mode must be auto, order or elevation, not '" + c.rings.mode + "'");
   reader.section("sweep")
       .get("direction", c.sweep.direction, -1, 1)
       .get("start_azimuth_deg", c.sweep.start_azimuth_deg, -360.0, 360.0)
@@ -285,7 +283,7 @@ LidarOdometryConfig LidarOdometryConfig::fromConfig(ConfigReader reader) {
       .get("line_eigen_ratio", c.registration.line_eigen_ratio, 1.0, 1e6)
       .get("plane_max_deviation", c.registration.plane_max_deviation, 0.0, 100.0)
       .get("plane_min_spread", c.registration.plane_min_spread, 0.0, 1.0)
-      .get("loss", c.registration.loss)
+      .getChoice("loss", c.registration.loss, {"huber", "cauchy", "none"})
       .get("loss_scale", c.registration.loss_scale, 1e-6, 100.0)
       .get("converge_translation", c.registration.converge_translation, 0.0, 10.0)
       .get("converge_rotation_deg", c.registration.converge_rotation_deg, 0.0, 10.0)
@@ -295,8 +293,6 @@ LidarOdometryConfig LidarOdometryConfig::fromConfig(ConfigReader reader) {
       .get("coarse_rounds_each", c.registration.coarse_rounds_each, 0, 100)
       .get("inlier_distance", c.registration.inlier_distance, 0.0, 10.0)
       .get("usable_factor", c.registration.usable_factor, 1.0, 1e6);
-  if (c.registration.loss != "huber" && c.registration.loss != "cauchy" && c.registration.loss != "none")
-    throw Error("registration.loss must be huber, cauchy or none, not '" + c.registration.loss + "'");
   ConfigReader map = reader.section("map");
   map.get("max_distance", c.map.max_distance, 1.0, 10000.0);
   for (auto [name, grid] : {std::pair<const char*, VoxelMapConfig*>{"edges", &c.map.edges}, {"planes", &c.map.planes}}) {

@@ -238,7 +238,7 @@ PcdFile readPcd(const std::string& path) {
   file.encoding = header.encoding;
   if (header.points == 0) return file;
   // PCL decodes the body from our header: its own header parser crashes on a line of blanks
-  // (PCL 1.13, found by fuzz_pcd).
+  // (PCL 1.13; PcdIo.BlankHeaderLinesHugeCountsAndLongNumbersAreErrorsNotCrashes).
   pcl::PCLPointCloud2 blob = blobFor(header);
   pcl::PCDReader reader;
   int rc = -1;

@@ -11,7 +11,7 @@
 namespace riw::slam {
 
 void TopViewConfig::read(ConfigReader& section) {
-  section.get("up_axis", up_axis).get("pixel_size", pixel_size, 1e-3, 100.0).get("max_side", max_side, 64, 20000).get("margin", margin, 0, 1000);
+  section.getChoice("up_axis", up_axis, {"x", "y", "z", "-x", "-y", "-z"}).get("pixel_size", pixel_size, 1e-3, 100.0).get("max_side", max_side, 64, 20000).get("margin", margin, 0, 1000);
 }
 
 namespace {

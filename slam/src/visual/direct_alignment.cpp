@@ -27,9 +27,9 @@ void DirectAlignmentConfig::read(ConfigReader& section) {
       .get("min_depth", min_depth, 0.0, 100.0)
       .get("min_pattern_inliers", min_pattern_inliers, 1, kPatternSize)
       .get("min_inlier_points", min_inlier_points, 0, 1000000);
-  if (max_iterations.empty()) throw Error("visual: alignment.max_iterations must not be empty");
+  if (max_iterations.empty()) section.failKey("max_iterations", "must not be empty");
   for (int it : max_iterations)
-    if (it < 0 || it > 1000) throw Error("visual: alignment.max_iterations entries must lie in [0, 1000]");
+    if (it < 0 || it > 1000) section.failKey("max_iterations", "entries must lie in [0, 1000]");
 }
 
 double residualWeight(const ResidualWeighting& w, double r) {

@@ -12,6 +12,8 @@ class TextTable {
   explicit TextTable(std::vector<std::string> headers);
   /// The first column's minimum width (e.g. to line up tables printed one after another).
   void setFirstColumnWidth(size_t width) { first_width_ = width; }
+  /// The other columns' minimum width (a table whose layout does not move with its values).
+  void setMinColumnWidth(size_t width) { min_width_ = width; }
   /// A row of cells, one per header (throws riw::Error otherwise).
   void addRow(std::vector<std::string> cells);
   size_t numRows() const { return rows_.size(); }
@@ -24,7 +26,7 @@ class TextTable {
  private:
   std::vector<std::string> headers_;
   std::vector<std::vector<std::string>> rows_;
-  size_t first_width_ = 0;
+  size_t first_width_ = 0, min_width_ = 0;
 };
 
 }  // namespace riw

@@ -28,6 +28,9 @@ struct SampleStats {
 };
 SampleStats computeStats(std::vector<double> samples);
 
+/// The process's peak resident set size so far (MB; getrusage's ru_maxrss).
+double peakRssMb();
+
 /// Collects named per-stage durations (ms); stages keep the order they were first added.
 class StageTimings {
  public:

@@ -1,0 +1,3 @@
+lidar:
+  registration:
+    loss:
