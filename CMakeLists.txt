@@ -40,6 +40,7 @@ if(RIW_HAVE_TORCH)
   add_subdirectory(segmentation/riwnet)
 endif()
 add_subdirectory(slam)
+add_subdirectory(segmentation/lidar_motion)
 add_subdirectory(apps)
 
 if(RIW_BUILD_TESTS)

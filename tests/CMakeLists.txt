@@ -20,7 +20,8 @@ set(RIW_LONG_TESTS
   slam/test_visual_pyramid.cpp slam/test_motion_bootstrap.cpp slam/test_visual_kitti.cpp
   slam/test_lidar_registration.cpp slam/test_trajectory_metrics.cpp slam/test_visual_alignment.cpp
   slam/test_pipeline_slow_segmenter.cpp slam/test_visual_tracker.cpp slam/test_pipeline.cpp
-  slam/test_lidar_kitti.cpp slam/test_lidar_synthetic.cpp slam/test_map_kitti.cpp)
+  slam/test_lidar_kitti.cpp slam/test_lidar_synthetic.cpp slam/test_map_kitti.cpp
+  lidar_motion/test_lidar_motion_kitti.cpp)
 
 # riw_test_executable(target label sources...): one GoogleTest executable, its tests labelled.
 function(riw_test_executable target label)
@@ -65,6 +66,7 @@ riw_test_suite(core DEPS riw::core)
 riw_test_suite(datasets DEPS riw::datasets)
 riw_test_suite(segmentation DEPS riw::segmentation)
 riw_test_suite(slam DEPS riw::slam riw::datasets riw_pcl)  # PCL writes the files the readers are tested on
+riw_test_suite(lidar_motion DEPS riw::lidar_motion riw::datasets)
 if(NOT RIW_SANITIZE)
   riw_test_suite(apps ALL_LONG DEPS riw::core riw::datasets)
   if(RIW_HAVE_TORCH)

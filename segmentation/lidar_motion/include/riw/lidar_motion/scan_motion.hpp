@@ -1,0 +1,58 @@
+#pragma once
+// Moving points of LiDAR scan t from its neighbour scans, without learning. A car that drove away leaves free space that the next scan sees through; a car that
+// approaches stands where the previous scan saw farther (Removert's see-through test, Kim & Kim
+// 2020, Sec. III-B, between two scans instead of scan-vs-map). Whole car-sized clusters are
+// judged, so a few grazing rays do not flag a wall.
+#include <riw/core/point_cloud.hpp>
+#include <riw/core/se3.hpp>
+#include <riw/slam/dynamic/ground.hpp>
+#include <riw/slam/map/range_image.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace riw::lidar_motion {
+
+struct ScanMotionConfig {
+  slam::GroundConfig ground;
+  slam::RangeImageGeometry range_image;  // HDL-64E, 0.2 x 0.4 deg
+  double max_range = 50.0;               // m; farther points are never flagged
+  double see_through_margin = 0.5;       // m: a neighbour's range beyond the point by this ...
+  double see_through_relative = 0.03;    // ... or this share of its range, whichever is larger
+  int min_filter_half_window = 1;        // pixels: the neighbour's nearest return around the ray
+  double cluster_tolerance = 0.5;        // m (voxel connectivity)
+  size_t min_cluster_points = 30;
+  double min_extent = 1.0, max_extent = 7.5;  // m, footprint diagonal of a car-sized cluster
+  double min_height = 0.8, max_height = 3.5;  // m
+  double min_flagged_share = 0.3;        // seen through / (seen through + consistent) in a cluster
+  size_t min_flagged_points = 10;
+};
+
+/// One neighbour scan (sensor frame) and the pose of scan t in its frame: q = T_other_t * p.
+struct NeighbourScan {
+  const PointCloud* scan = nullptr;
+  SE3 T_other_t;
+};
+
+struct ScanMotion {
+  std::vector<uint8_t> moving;                  // per point of scan t
+  std::vector<std::vector<uint32_t>> clusters;  // the moving clusters (point indices)
+  std::vector<float> scores;                    // flagged share per moving cluster
+};
+
+/// What a neighbour scan says about a point of scan t, along the ray from its own origin.
+enum class Evidence : uint8_t {
+  kUnknown = 0,      // outside its image, no return there, or something nearer hides the point
+  kConsistent = 1,   // it measured the point's range (within the margin): the point stayed
+  kSeenThrough = 2,  // it measured farther: the space where the point was is free now
+};
+
+/// The evidence for each point of `candidates`.
+std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<uint32_t>& candidates,
+                                 const NeighbourScan& other, const ScanMotionConfig& config);
+
+/// The moving car-sized clusters of scan t, from any of the neighbours (null scans skipped).
+ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
+                                const ScanMotionConfig& config);
+
+}  // namespace riw::lidar_motion

@@ -1,0 +1,98 @@
+// The LiDAR motion test on constructed scenes (the map-cleaning tests' box caster): a car that
+// drives away is flagged, a parked car is not, a car hidden in the next scan is not, a wall cut
+// differently by a parked car's shadow is not.
+#include <riw/lidar_motion/scan_motion.hpp>
+
+#include <gtest/gtest.h>
+
+#include "slam/box_scene.hpp"
+
+namespace riw::lidar_motion {
+namespace {
+
+using slam::box_scene::Box;
+using slam::box_scene::castScan;
+using slam::box_scene::poseAt;
+
+const Box kCarAt8{{8.f, -1.f, 0.f}, {12.f, 1.f, 1.5f}};
+
+/// Scan t from x = 0 and its next scan from x = x_next; T_next_t from the two sensor poses.
+NeighbourScan next(const PointCloud& scan, float x_next) { return {&scan, poseAt(x_next).inverse() * poseAt(0.f)}; }
+
+size_t pointsInside(const PointCloud& scan, const std::vector<uint8_t>& flags, const Box& world_box) {
+  size_t n = 0;
+  for (size_t i = 0; i < scan.size(); ++i)
+    if (flags[i] && world_box.contains(scan.xyz[i] + Eigen::Vector3f(0.f, 0.f, 1.73f), 0.05f)) ++n;
+  return n;
+}
+
+TEST(ScanMotion, ACarThatDrivesAwayIsFlaggedWhole) {
+  const PointCloud t = castScan(0.f, {kCarAt8});
+  const Box moved{{11.f, -1.f, 0.f}, {15.f, 1.f, 1.5f}};
+  const PointCloud t1 = castScan(1.f, {moved});
+  const ScanMotion m = detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{});
+  ASSERT_EQ(m.clusters.size(), 1u);
+  EXPECT_GT(m.scores[0], 0.5f);
+  size_t car_points = 0;
+  for (const auto& p : t.xyz) car_points += kCarAt8.contains(p + Eigen::Vector3f(0.f, 0.f, 1.73f), 0.05f);
+  // Every flagged point is on the car, and most of the car's non-ground points are flagged.
+  size_t flagged = 0;
+  for (uint8_t f : m.moving) flagged += f;
+  EXPECT_EQ(pointsInside(t, m.moving, kCarAt8), flagged);
+  EXPECT_GT(flagged, car_points * 3 / 4);
+}
+
+TEST(ScanMotion, AParkedCarIsNot) {
+  const PointCloud t = castScan(0.f, {kCarAt8});
+  const PointCloud t1 = castScan(1.f, {kCarAt8});
+  const ScanMotion m = detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{});
+  EXPECT_TRUE(m.clusters.empty());
+  // Its points are measured where they were.
+  std::vector<uint32_t> all(t.size());
+  for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const std::vector<Evidence> e = seenThrough(t, all, next(t1, 1.f), ScanMotionConfig{});
+  size_t consistent = 0, through = 0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (!kCarAt8.contains(t.xyz[i] + Eigen::Vector3f(0.f, 0.f, 1.73f), 0.05f)) continue;
+    consistent += e[i] == Evidence::kConsistent;
+    through += e[i] == Evidence::kSeenThrough;
+  }
+  EXPECT_GT(consistent, 100u);
+  EXPECT_LT(through, consistent / 20);
+}
+
+TEST(ScanMotion, ACarHiddenInTheNextScanIsNot) {
+  // The car moved, but a truck between the sensor and its old place hides it in the next scan:
+  // no ray of that scan reaches the old place, so there is no evidence either way.
+  const PointCloud t = castScan(0.f, {kCarAt8});
+  const Box truck{{3.f, -4.f, 0.f}, {5.f, 4.f, 4.f}};
+  const Box moved{{11.f, -1.f, 0.f}, {15.f, 1.f, 1.5f}};
+  const PointCloud t1 = castScan(1.f, {truck, moved});
+  EXPECT_TRUE(detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{}).clusters.empty());
+}
+
+TEST(ScanMotion, AWallCutDifferentlyByAParkedCarsShadowIsNot) {
+  // A wall beside the road behind a parked car: the car's shadow on the wall moves as the ego
+  // does, so scan t and t+1 see different pieces of it; nothing is seen through.
+  const Box wall{{5.f, 6.f, 0.f}, {25.f, 6.5f, 3.f}};
+  const Box parked{{9.f, 3.f, 0.f}, {13.f, 5.f, 1.5f}};
+  const PointCloud t = castScan(0.f, {wall, parked});
+  const PointCloud t1 = castScan(2.f, {wall, parked});
+  EXPECT_TRUE(detectMovingClusters(t, {next(t1, 2.f)}, ScanMotionConfig{}).clusters.empty());
+}
+
+TEST(ScanMotion, AnApproachingCarIsFlaggedByThePreviousScan) {
+  // At t the car is at 8-12 m; a frame earlier it was 3 m farther: the previous scan measured
+  // farther along the rays of the car's points at t (the next scan alone is occluded by it).
+  const PointCloud t = castScan(0.f, {kCarAt8});
+  const Box earlier{{11.f, -1.f, 0.f}, {15.f, 1.f, 1.5f}};
+  const PointCloud t_1 = castScan(-1.f, {earlier});
+  const Box later{{5.f, -1.f, 0.f}, {9.f, 1.f, 1.5f}};
+  const PointCloud t1 = castScan(1.f, {later});
+  const NeighbourScan previous{&t_1, poseAt(-1.f).inverse() * poseAt(0.f)};
+  EXPECT_TRUE(detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{}).clusters.empty());
+  EXPECT_EQ(detectMovingClusters(t, {previous, next(t1, 1.f)}, ScanMotionConfig{}).clusters.size(), 1u);
+}
+
+}  // namespace
+}  // namespace riw::lidar_motion
