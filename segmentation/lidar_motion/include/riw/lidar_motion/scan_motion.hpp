@@ -1,7 +1,8 @@
 #pragma once
-// Moving points of LiDAR scan t from its neighbour scans, without learning. A car that drove away leaves free space that the next scan sees through; a car that
-// approaches stands where the previous scan saw farther (Removert's see-through test, Kim & Kim
-// 2020, Sec. III-B, between two scans instead of scan-vs-map). Whole car-sized clusters are
+// Moving points of LiDAR scan t from its neighbour scans, without learning. A car that drove
+// away leaves free space that the next scan sees through; a car that approaches stands where the
+// previous scan saw farther (Removert's see-through test, Kim & Kim 2020, Sec. III-B, between
+// two scans instead of scan-vs-map). Whole car-sized clusters are
 // judged, so a few grazing rays do not flag a wall.
 #include <riw/core/point_cloud.hpp>
 #include <riw/core/se3.hpp>
