@@ -90,6 +90,7 @@ if(RIW_BUILD_BENCHMARKS)
   endforeach()
   # The hand-written k-d tree, voxel filter and clustering against PCL's and nanoflann's.
   target_link_libraries(bench_spatial PRIVATE riw_pcl)
+  target_link_libraries(bench_lidar_motion PRIVATE riw::lidar_motion)
   if(RIW_HAVE_TORCH)
     # RIW_PIPELINE_SEGMENTER=riwnet|torchscript: the LibTorch segmenters register from riw::riwnet.
     target_link_libraries(bench_pipeline PRIVATE riw::riwnet)
