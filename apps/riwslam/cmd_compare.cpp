@@ -151,37 +151,48 @@ PointCloud inCameraView(const PointCloud& scan, const KittiCalibration& calib, c
   return out;
 }
 
-/// The labelled scans of the fused keyframes at the run's estimated velodyne poses (world =
-/// first processed velodyne frame, the maps' frame); with a non-empty `camera_view`, only the
-/// points inside camera 2's image of that size.
-slam::GroundTruthMap groundTruthAtEstimate(const KittiSequence& seq, const PipelineRunOutput& run,
-                                           const std::vector<size_t>& frames, const slam::MapEvalConfig& config,
-                                           const cv::Size& camera_view) {
-  slam::GroundTruthMap gt(config);
+/// The labelled scans of the fused keyframes and the run's estimated velodyne poses of them
+/// (world = first processed velodyne frame, the maps' frame), read once for all map scores.
+struct FusedScans {
+  std::vector<PointCloud> scans;
+  std::vector<SE3> poses;
+};
+
+FusedScans loadFusedScans(const KittiSequence& seq, const PipelineRunOutput& run, const std::vector<size_t>& frames) {
+  FusedScans f;
   FrameContent what;
   what.labels = true;
   for (const size_t frame : frames) {
     if (frame < run.first_frame || frame - run.first_frame >= run.poses_velo.size()) continue;
-    const PointCloud scan = seq.load(frame, what).scan;
-    const SE3& pose = run.poses_velo[frame - run.first_frame];
-    gt.addScan(camera_view.empty() ? scan : inCameraView(scan, seq.calibration(), camera_view), pose);
+    f.scans.push_back(seq.load(frame, what).scan);
+    f.poses.push_back(run.poses_velo[frame - run.first_frame]);
   }
+  return f;
+}
+
+/// The ground truth of the fused scans; with a non-empty `camera_view`, only the points inside
+/// camera 2's image of that size.
+slam::GroundTruthMap groundTruthAtEstimate(const FusedScans& fused, const KittiCalibration& calib,
+                                           const slam::MapEvalConfig& config, const cv::Size& camera_view) {
+  slam::GroundTruthMap gt(config);
+  for (size_t i = 0; i < fused.scans.size(); ++i)
+    gt.addScan(camera_view.empty() ? fused.scans[i] : inCameraView(fused.scans[i], calib, camera_view), fused.poses[i]);
   return gt;
 }
 
 /// How a map is scored: on its own voxel grid (map-eval's default), or by the benchmark's rule.
 enum class MapRule { kOwnVoxel, kRawPoints };
 
-std::optional<MapScore> scoreMapFile(const std::string& path, const KittiSequence& seq, const PipelineRunOutput& run,
-                                     const std::vector<size_t>& frames, const CompareOptions& o,
-                                     const cv::Size& camera_view = {}, MapRule rule = MapRule::kOwnVoxel) {
+std::optional<MapScore> scoreMapFile(const std::string& path, const FusedScans& fused, const KittiCalibration& calib,
+                                     const CompareOptions& o, const cv::Size& camera_view = {},
+                                     MapRule rule = MapRule::kOwnVoxel) {
   if (!std::filesystem::is_regular_file(path)) return std::nullopt;
   auto [cloud, voxel] = readMap(path);
   slam::MapEvalConfig config;
   config.tolerance = o.map_tolerance;
   config.max_range = o.map_max_range;
   config.voxel = rule == MapRule::kOwnVoxel ? voxel : 0.0;
-  const slam::GroundTruthMap gt = groundTruthAtEstimate(seq, run, frames, config, camera_view);
+  const slam::GroundTruthMap gt = groundTruthAtEstimate(fused, calib, config, camera_view);
   MapScore m;
   m.file = path;
   m.voxel = voxel;
@@ -232,13 +243,14 @@ SegmenterRun runOne(const CompareOptions& o, const KittiSequence& seq, const std
   writeFileAtomic(r.dir + "/poses.report.json", [&](std::ostream& s) { s << r.run.report.dump(2) << "\n"; });
   if (seq.hasLabels()) {
     r.fused_frames = fusedFrames(p.map_out, r.run);
-    r.cleaned = scoreMapFile(slam::MapLayout::cleanedPcd(p.map_out), seq, r.run, r.fused_frames, o);
-    r.accumulated = scoreMapFile(slam::MapLayout::accumulatedPcd(p.map_out), seq, r.run, r.fused_frames, o);
-    if (o.mode == "visual-lidar")
-      r.cleaned_view = scoreMapFile(slam::MapLayout::cleanedPcd(p.map_out), seq, r.run, r.fused_frames, o, seq.imageSize());
-    r.cleaned_raw_rule =
-        scoreMapFile(slam::MapLayout::cleanedPcd(p.map_out), seq, r.run, r.fused_frames, o, {}, MapRule::kRawPoints);
-    r.full = scoreMapFile(slam::MapLayout::cleanedFullPcd(p.map_out), seq, r.run, r.fused_frames, o, {}, MapRule::kRawPoints);
+    const FusedScans fused = loadFusedScans(seq, r.run, r.fused_frames);
+    const KittiCalibration& calib = seq.calibration();
+    const std::string cleaned = slam::MapLayout::cleanedPcd(p.map_out);
+    r.cleaned = scoreMapFile(cleaned, fused, calib, o);
+    r.accumulated = scoreMapFile(slam::MapLayout::accumulatedPcd(p.map_out), fused, calib, o);
+    if (o.mode == "visual-lidar") r.cleaned_view = scoreMapFile(cleaned, fused, calib, o, seq.imageSize());
+    r.cleaned_raw_rule = scoreMapFile(cleaned, fused, calib, o, {}, MapRule::kRawPoints);
+    r.full = scoreMapFile(slam::MapLayout::cleanedFullPcd(p.map_out), fused, calib, o, {}, MapRule::kRawPoints);
   }
   spdlog::info("compare: {}: {} frames, {:.1f} ms/frame", name, r.run.poses_cam0.size(), r.run.mean_frame_ms);
   return r;

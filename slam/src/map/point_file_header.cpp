@@ -205,18 +205,6 @@ PcdHeader parsePcdHeader(const std::string& path, const std::string& data) {
 }
 
 namespace {
-void validateData(const std::string& path, const std::string& data, const PcdHeader& h);
-}  // namespace
-
-void validatePcdData(const std::string& path, const std::string& data, const PcdHeader& h) {
-  validateData(path, data, h);
-  // PCL keeps WIDTH and HEIGHT as 32-bit numbers (checked after the data: a bogus count is
-  // reported as the truncation it is).
-  if (h.width > std::numeric_limits<uint32_t>::max() || h.height > std::numeric_limits<uint32_t>::max())
-    throwFileError(path, 0, "WIDTH or HEIGHT beyond 2^32");
-}
-
-namespace {
 void validateData(const std::string& path, const std::string& data, const PcdHeader& h) {
   const size_t available = data.size() - h.data_offset;
   if (h.encoding == "binary") {
@@ -247,6 +235,14 @@ void validateData(const std::string& path, const std::string& data, const PcdHea
   }
 }
 }  // namespace
+
+void validatePcdData(const std::string& path, const std::string& data, const PcdHeader& h) {
+  validateData(path, data, h);
+  // PCL keeps WIDTH and HEIGHT as 32-bit numbers (checked after the data: a bogus count is
+  // reported as the truncation it is).
+  if (h.width > std::numeric_limits<uint32_t>::max() || h.height > std::numeric_limits<uint32_t>::max())
+    throwFileError(path, 0, "WIDTH or HEIGHT beyond 2^32");
+}
 
 namespace {
 // PLY scalar type names -> (type letter, size).

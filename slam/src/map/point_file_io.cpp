@@ -9,6 +9,7 @@
 #include <riw/slam/map/point_file_io.hpp>
 
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 
@@ -82,16 +83,6 @@ double scalarAt(const uint8_t* p, uint8_t datatype) {
   }
 }
 
-size_t scalarBytes(uint8_t datatype) {
-  switch (datatype) {
-    case pcl::PCLPointField::INT8: case pcl::PCLPointField::UINT8: return 1;
-    case pcl::PCLPointField::INT16: case pcl::PCLPointField::UINT16: return 2;
-    case pcl::PCLPointField::INT32: case pcl::PCLPointField::UINT32: case pcl::PCLPointField::FLOAT32: return 4;
-    case pcl::PCLPointField::FLOAT64: case pcl::PCLPointField::INT64: case pcl::PCLPointField::UINT64: return 8;
-    default: return 0;
-  }
-}
-
 uint8_t pclDatatype(const detail::ScalarField& f) {
   switch (f.type) {
     case 'F': return f.size == 4 ? pcl::PCLPointField::FLOAT32 : pcl::PCLPointField::FLOAT64;
@@ -138,9 +129,11 @@ PointCloud fromBlob(const std::string& path, const pcl::PCLPointCloud2& blob, si
   }
   if (!f[0] || !f[1] || !f[2]) throwFileError(path, 0, "PCL decoded no x, y or z field");
   const size_t n = static_cast<size_t>(blob.width) * blob.height;
-  for (const pcl::PCLPointField* field : f)
-    if (field && (scalarBytes(field->datatype) == 0 || field->offset + scalarBytes(field->datatype) > blob.point_step))
+  for (const pcl::PCLPointField* field : f) {
+    const size_t bytes = field ? static_cast<size_t>(pcl::getFieldSize(field->datatype)) : 0;
+    if (field && (bytes == 0 || field->offset + bytes > blob.point_step))
       throwFileError(path, 0, "PCL decoded field '" + field->name + "' outside the point");
+  }
   if (blob.data.size() / std::max<size_t>(1, blob.point_step) < n) throwFileError(path, 0, "PCL decoded too few bytes");
   PointCloud cloud;
   cloud.reserve(n);
