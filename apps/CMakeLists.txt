@@ -1,6 +1,6 @@
 file(GLOB RIW_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/riwslam/*.cpp)
 add_executable(riwslam ${RIW_APP_SOURCES})
-target_link_libraries(riwslam PRIVATE riw::core riw::datasets riw::segmentation riw::slam CLI11::CLI11)
+target_link_libraries(riwslam PRIVATE riw::core riw::datasets riw::segmentation riw::slam riw::lidar_motion CLI11::CLI11)
 if(RIW_HAVE_TORCH)
   target_link_libraries(riwslam PRIVATE riw::riwnet)
   target_compile_definitions(riwslam PRIVATE RIW_HAVE_RIWNET=1)

@@ -407,7 +407,7 @@ nlohmann::ordered_json mapJson(const std::optional<MapScore>& m) {
 ///                       "map_cleaned_raw_rule", "map_cleaned_full": same,
 ///       "mean_frame_ms": num, "wall_time_s": num, "keyframes": int,
 ///       "stage_mean_ms": {STAGE: num}   // foreground stages, and "bg:STAGE" for background ones
-///       "dynamic_points": {mask_removed, cluster_removed, labelled}
+///       "dynamic_points": {mask_removed, cluster_removed, flag_removed, labelled}
 ///     }
 ///   }
 /// }

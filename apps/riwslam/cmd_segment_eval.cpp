@@ -5,9 +5,12 @@
 //     recall, F-measure and mean mask IoU of the true positives. Per frame, predicted and true
 //     instances are paired one-to-one by the Hungarian algorithm on mask IoU; a pair with
 //     IoU >= 0.5 is a true positive; counts are pooled over frames (riw/segmentation/instance_metrics.hpp).
-//   riwslam segment-eval --model MODEL.pt --kitti SEQ_DIR [--json]
+//   riwslam segment-eval --model MODEL.pt --kitti SEQ_DIR [--poses P.txt] [--json]
 //     real KITTI frames against SemanticKITTI labels projected into image_2
-//     (riw/segmentation/kitti_point_metrics.hpp).
+//     (riw/segmentation/kitti_point_metrics.hpp), and the moving-point IoU of the whole scans
+//     (the segmenter's point flags, or the points projecting into its masks). A segmenter that
+//     uses the neighbour scans (lidar-motion) gets scans t-1 and t+1, with their poses from
+//     --poses when given (else it estimates them).
 //   riwslam segment-eval --labels DIR --kitti SEQ_DIR [--json]
 //     per-point moving labels (SemanticKITTI format, DIR/labels/NNNNNN.label or DIR/NNNNNN.label,
 //     e.g. autolabel's) against the sequence's labels: the SemanticKITTI-MOS IoU
@@ -42,6 +45,7 @@ struct SegmentEvalOptions {
   std::vector<std::string> segmenter_options;  // KEY=VALUE
   std::string data, kitti;
   std::string labels;  // predicted per-point labels to score against --kitti
+  std::string poses;   // --kitti: KITTI poses given to segmenters that use the neighbour scans
   std::vector<std::string> subsets;  // empty = kDefaultSubsets
   std::string split = "test";
   bool json = false;
@@ -104,9 +108,21 @@ int runKittiEval(const SegmentEvalOptions& o) {
   if (!seq.hasLabels())
     throwFileError(seq.directory() + "/labels", 0, "no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)");
   if (!seq.hasImages()) throwFileError(seq.directory() + "/image_2", 0, "no images (--kitti needs image_2/NNNNNN.png)");
+  std::vector<SE3> poses_velo;
+  if (!o.poses.empty()) {
+    // KITTI poses (camera 0) of every frame of the sequence, for the segmenters that use scans.
+    const std::vector<SE3> cam0 = kitti::readPoses(o.poses);
+    if (cam0.size() != seq.size())
+      throwFileError(o.poses, 0, std::to_string(cam0.size()) + " poses for the " + std::to_string(seq.size()) +
+                                     " frames of " + seq.directory());
+    const SE3 Tr = seq.calibration().T_cam0_velo;
+    for (const SE3& T : cam0) poses_velo.push_back(Tr.inverse() * T * Tr);
+  }
   auto segmenter = makeScoredSegmenter(o);
   const PointMetricConfig config;
-  const PointMetricCounts c = scoreOnKittiLabels(*segmenter, seq, true, config);
+  const KittiScores scores = scoreOnKittiLabels(*segmenter, seq, true, config, poses_velo);
+  const PointMetricCounts& c = scores.image;
+  const MovingPointCounts& mos = scores.points;
   if (o.json) {
     nlohmann::ordered_json j;
     j["model"] = scoredName(o);
@@ -115,7 +131,11 @@ int runKittiEval(const SegmentEvalOptions& o) {
                              {"instance_recall", 100.0 * c.instanceRecall()},
                              {"false_instances_per_frame", c.falseInstancesPerFrame()},
                              {"frames", c.frames},
-                             {"instances", c.instances}};
+                             {"instances", c.instances},
+                             {"moving_iou", 100.0 * mos.iou()},
+                             {"moving_true_positives", mos.true_positives},
+                             {"moving_false_positives", mos.false_positives},
+                             {"moving_false_negatives", mos.false_negatives}};
     std::cout << j.dump(2) << '\n';
   } else {
     std::printf("segment-eval: %s on KITTI %s (%zu frames), SemanticKITTI labels projected into image_2\n",
@@ -129,6 +149,10 @@ int runKittiEval(const SegmentEvalOptions& o) {
                 100.0 * config.found_fraction);
     std::printf("false instances per frame  %7.2f    (%zu masks with >= %zu static points and no moving one)\n",
                 c.falseInstancesPerFrame(), c.false_instances, config.min_false_points);
+    std::printf("moving-point IoU (MOS)     %7.2f %%  (whole scans: TP %zu, FP %zu, FN %zu; %s)\n", 100.0 * mos.iou(),
+                mos.true_positives, mos.false_positives, mos.false_negatives,
+                segmenter->needs().neighbour_scans ? "the segmenter's own point flags"
+                                                   : "points projecting into masks, none outside image_2");
   }
   std::fflush(stdout);
   return 0;
@@ -184,6 +208,10 @@ Command addSegmentEvalCommand(CLI::App& root) {
   auto* labels = c.cli->add_option("--labels", opt->labels,
                                    "Score per-point moving labels (DIR/labels/NNNNNN.label, SemanticKITTI format) "
                                    "against --kitti's labels: moving-point IoU");
+  auto* poses = c.cli->add_option("--poses", opt->poses,
+                                  "With --kitti: KITTI poses (camera 0) of the sequence, given to segmenters that use "
+                                  "the neighbour scans (lidar-motion) as their initial estimates; without, they "
+                                  "estimate the motion themselves");
   model->excludes(segmenter);
   segmenter_option->needs(segmenter);
   labels->excludes(model);
@@ -198,6 +226,8 @@ Command addSegmentEvalCommand(CLI::App& root) {
   auto* split = c.cli->add_option("--split", opt->split, "train, test or all")->capture_default_str();
   c.cli->add_flag("--json", opt->json, "Print JSON instead of the table (values in percent)");
   data->excludes(kitti);
+  poses->needs(kitti);
+  poses->excludes(labels);
   subset->needs(data);
   split->needs(data);
   c.cli->parse_complete_callback([data, kitti, model, segmenter, labels] {

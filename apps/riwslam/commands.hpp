@@ -27,6 +27,7 @@ Command addTrainCommand(CLI::App& root);         // cmd_train.cpp
 Command addSegmentEvalCommand(CLI::App& root);   // cmd_segment_eval.cpp
 Command addSegmentCommand(CLI::App& root);       // cmd_segment.cpp
 Command addScanStatsCommand(CLI::App& root);     // cmd_scan_stats.cpp
+Command addAutolabelCommand(CLI::App& root);     // cmd_autolabel.cpp
 
 /// Thrown once SIGINT/SIGTERM stopped a command and what it computed is saved (.partial files);
 /// main prints the message and exits with kInterruptedExitCode (130).
@@ -38,7 +39,8 @@ struct Interrupted : Error {
 inline std::vector<Command> addAllCommands(CLI::App& root) {
   return {addSynthCommand(root), addSynthDatasetCommand(root), addRunCommand(root), addEvalCommand(root), addMapEvalCommand(root),
           addCompareCommand(root), addTrainCommand(root),
-          addSegmentCommand(root), addSegmentEvalCommand(root), addScanStatsCommand(root)};
+          addSegmentCommand(root), addSegmentEvalCommand(root), addScanStatsCommand(root),
+          addAutolabelCommand(root)};
 }
 
 }  // namespace riw::app

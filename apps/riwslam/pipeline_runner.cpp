@@ -85,10 +85,11 @@ nlohmann::json lidarSummary(const slam::Pipeline& p) {
 nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p, const KittiSequence& seq,
                            size_t first, double wall_s, const StageTimings& load) {
   nlohmann::json keyframes = nlohmann::json::array();
-  size_t mask_removed = 0, cluster_removed = 0, labelled = 0;
+  size_t mask_removed = 0, cluster_removed = 0, flag_removed = 0, labelled = 0;
   for (const auto& k : p.keyframeReports()) {
     mask_removed += k.dynamic.mask_removed;
     cluster_removed += k.dynamic.cluster_removed;
+    flag_removed += k.dynamic.flag_removed;
     labelled += k.labelled_dynamic;
     keyframes.push_back({{"frame", first + k.frame},
                          {"instances", k.instances},
@@ -100,6 +101,7 @@ nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p,
                          {"masks_late", k.masks_late},
                          {"mask_removed", k.dynamic.mask_removed},
                          {"cluster_removed", k.dynamic.cluster_removed},
+                         {"flag_removed", k.dynamic.flag_removed},
                          {"labelled_dynamic", k.labelled_dynamic},
                          {"edges", k.lidar.edges},
                          {"planes", k.lidar.planes},
@@ -141,7 +143,9 @@ nlohmann::json buildReport(const PipelineRunOptions& o, const slam::Pipeline& p,
           {"mean_frame_ms", n > 0 ? 1000.0 * wall_s / n : 0.0},
           {"timing_ms", timing},
           {"background_timing_ms", p.backgroundTimings().toJson()},
-          {"dynamic_points", {{"mask_removed", mask_removed}, {"cluster_removed", cluster_removed}, {"labelled", labelled}}},
+          {"dynamic_points",
+           {{"mask_removed", mask_removed}, {"cluster_removed", cluster_removed}, {"flag_removed", flag_removed},
+            {"labelled", labelled}}},
           {"tracking_failures", tracking_failures},
           {"warnings", warnings},
           {"per_keyframe", keyframes},

@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <tuple>
 
@@ -82,26 +83,68 @@ std::pair<cv::Mat, cv::Mat> SequencePairReader::pair(size_t t) {
   return {image_t, image_t1};
 }
 
-PointMetricCounts scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress,
-                                     const PointMetricConfig& config) {
+std::vector<uint8_t> predictedMovingPoints(const InstanceMasks& masks, const PointCloud& scan,
+                                           const KittiCalibration& calib, cv::Size image_size) {
+  if (!masks.moving_points.empty()) return masks.moving_points;
+  std::vector<uint8_t> moving(scan.size(), 0);
+  if (masks.ids.empty()) return moving;
+  for (size_t i = 0; i < scan.size(); ++i) {
+    if (!scan.xyz[i].allFinite()) continue;
+    const auto uv = calib.projectVelodyne(2, scan.xyz[i].cast<double>());
+    if (!uv) continue;
+    const int u = static_cast<int>(std::lround((*uv)(0))), v = static_cast<int>(std::lround((*uv)(1)));
+    if (u >= 0 && v >= 0 && u < image_size.width && v < image_size.height && masks.ids.at<uint16_t>(v, u) > 0)
+      moving[i] = 1;
+  }
+  return moving;
+}
+
+KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress,
+                               const PointMetricConfig& config, const std::vector<SE3>& poses_velo) {
   if (!sequence.hasLabels())
     throwFileError(sequence.directory() + "/labels", 0, "no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)");
+  if (!poses_velo.empty() && poses_velo.size() != sequence.size())
+    throw Error(std::to_string(poses_velo.size()) + " poses for the " + std::to_string(sequence.size()) + " frames of " +
+                sequence.directory());
   SequencePairReader reader(sequence, "image_2");
+  const bool neighbours = segmenter.needs().neighbour_scans;
   FrameContent what;  // scan + labels
-  PointMetricCounts total;
+  std::map<size_t, Frame> frames;  // the frames t-1, t, t+1 read so far
+  const auto frame = [&](size_t i) -> const Frame& {
+    auto it = frames.find(i);
+    if (it == frames.end()) it = frames.emplace(i, sequence.load(i, what)).first;
+    return it->second;
+  };
+  KittiScores total;
   Progress bar("segment-eval " + sequence.name(), sequence.size(), progress);
   for (size_t t = 0; t < sequence.size(); ++t) {
+    while (!frames.empty() && frames.begin()->first + 1 < t) frames.erase(frames.begin());
     const auto [image_t, image_t1] = reader.pair(t);
-    const Frame frame = sequence.load(t, what);
+    const Frame& current = frame(t);
     SegmentationContext ctx;
-    ctx.scan = &frame.scan;
+    ctx.scan = &current.scan;
     ctx.calib = &sequence.calibration();
+    if (neighbours) {
+      if (t > 0) ctx.previous_scan = &frame(t - 1).scan;
+      if (t + 1 < sequence.size()) ctx.next_scan = &frame(t + 1).scan;
+      if (!poses_velo.empty()) {
+        if (t > 0) ctx.T_t_tm1 = poses_velo[t].inverse() * poses_velo[t - 1];
+        if (t + 1 < sequence.size()) ctx.T_t_t1 = poses_velo[t].inverse() * poses_velo[t + 1];
+      }
+    }
     const InstanceMasks masks = segmenter.segment(image_t, image_t1, ctx);
     const cv::Mat ids = masks.ids.empty() ? cv::Mat::zeros(image_t.size(), CV_16UC1) : masks.ids;
     if (ids.type() != CV_16UC1 || ids.size() != image_t.size())
       throw Error(segmenter.name() + " segmenter: returned an id image of the wrong size or type for " +
                   sequence.imagePath(t));
-    total += countPointMetrics(ids, projectLabels(frame.scan, sequence.calibration(), image_t.size()), config);
+    if (!masks.moving_points.empty() && masks.moving_points.size() != current.scan.size())
+      throw Error(segmenter.name() + " segmenter: flagged " + std::to_string(masks.moving_points.size()) +
+                  " points of the " + std::to_string(current.scan.size()) + " of " + sequence.velodynePath(t));
+    total.image += countPointMetrics(ids, projectLabels(current.scan, sequence.calibration(), image_t.size()), config);
+    InstanceMasks scored = masks;
+    scored.ids = ids;
+    total.points += countMovingPoints(current.scan.label,
+                                      predictedMovingPoints(scored, current.scan, sequence.calibration(), image_t.size()));
     bar.tick();
   }
   bar.done();

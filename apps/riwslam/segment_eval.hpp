@@ -5,6 +5,7 @@
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/segmentation/kitti_point_metrics.hpp>
 #include <riw/segmentation/motion_segmenter.hpp>
+#include <riw/segmentation/moving_point_iou.hpp>
 #include <riw/segmentation/segmenter_scoring.hpp>
 
 #include <map>
@@ -34,11 +35,24 @@ class SequencePairReader {
   std::map<size_t, cv::Mat> cache_;  // the last two images read
 };
 
+/// The scores of a segmenter on a labelled KITTI sequence.
+struct KittiScores {
+  PointMetricCounts image;   // masks against the labels projected into image_2
+  MovingPointCounts points;  // SemanticKITTI-MOS: the segmenter's moving points of the whole scan
+};
+
+/// Per-point moving predictions of a segmenter's output for `scan`: its moving_points when it
+/// gives them, else the points projecting into a mask (image_2; points outside are static).
+std::vector<uint8_t> predictedMovingPoints(const InstanceMasks& masks, const PointCloud& scan,
+                                           const KittiCalibration& calib, cv::Size image_size);
+
 /// Runs `segmenter` on every frame of a labelled KITTI sequence (image_2, pair t+1 or t-1 for the
-/// last) and adds up countPointMetrics against the labels projected into image_2. The context
-/// carries the scan and calibration. Throws riw::Error naming the folder when the sequence has
-/// no labels or no image_2.
-PointMetricCounts scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress = true,
-                                     const PointMetricConfig& config = {});
+/// last) and adds up countPointMetrics against the labels projected into image_2, and the
+/// moving-point counts of predictedMovingPoints. The context carries the scan and calibration,
+/// and for a segmenter that needs them the scans t-1, t+1 with their poses in frame t from
+/// `poses_velo` (T_world_velo per frame; empty: no poses, the segmenter estimates them). Throws
+/// riw::Error naming the folder when the sequence has no labels or no image_2.
+KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress = true,
+                               const PointMetricConfig& config = {}, const std::vector<SE3>& poses_velo = {});
 
 }  // namespace riw::app

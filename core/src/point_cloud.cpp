@@ -2,6 +2,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+
 namespace riw {
 
 void PointCloud::reserve(size_t n) {
@@ -29,6 +31,10 @@ void PointCloud::push(const PointCloud& other, size_t i) {
 void PointCloud::push(const Eigen::Vector3f& p, float reflectance) {
   xyz.push_back(p);
   intensity.push_back(reflectance);
+}
+
+bool InstanceMasks::hasMovingPoints() const {
+  return std::any_of(moving_points.begin(), moving_points.end(), [](uint8_t f) { return f != 0; });
 }
 
 cv::Mat InstanceMasks::binary(int dilate_radius) const {

@@ -1,12 +1,17 @@
 // The LiDAR motion test per keyframe on real scans (kitti-mini 01, frame 4 with frames 3 and 5,
-// ground-truth poses), on one core: ground classification, two range images, clustering.
+// ground-truth poses), on one core: ground classification, two range images, clustering
+// (BM_LidarMotion_Keyframe); the whole `lidar-motion` segmenter from constant-velocity
+// predictions, i.e. plus two scan-to-scan ICP refinements and the image masks
+// (BM_LidarMotionSegmenter_Keyframe); one ICP alone (BM_ScanAlignment).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
+#include <riw/lidar_motion/lidar_motion_segmenter.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <memory>
 
 #include "test_support.hpp"
@@ -18,6 +23,8 @@ using namespace riw;
 struct Frames {
   PointCloud previous, scan, next;
   SE3 T_prev_t, T_next_t;
+  KittiCalibration calib;
+  cv::Mat image;
 };
 
 const Frames* frames() {
@@ -34,6 +41,8 @@ const Frames* frames() {
     out->next = seq.load(5).scan;
     out->T_prev_t = velo(3).inverse() * velo(4);
     out->T_next_t = velo(5).inverse() * velo(4);
+    out->calib = seq.calibration();
+    out->image = cv::Mat(376, 1241, CV_8UC3, cv::Scalar::all(0));
     return out;
   }();
   return f.get();
@@ -52,6 +61,47 @@ void BM_LidarMotion_Keyframe(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(f->scan.size());
 }
 BENCHMARK(BM_LidarMotion_Keyframe)->Unit(benchmark::kMillisecond);
+
+void BM_LidarMotionSegmenter_Keyframe(benchmark::State& state) {
+  const Frames* f = frames();
+  if (!f) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  // What the pipeline gives: the previous frame's motion as the prediction of both.
+  SegmentationContext ctx;
+  ctx.scan = &f->scan;
+  ctx.previous_scan = &f->previous;
+  ctx.next_scan = &f->next;
+  ctx.calib = &f->calib;
+  ctx.T_t_tm1 = f->T_prev_t.inverse();
+  ctx.T_t_t1 = f->T_prev_t;
+  lidar_motion::LidarMotionSegmenter segmenter;
+  size_t instances = 0, moving = 0;
+  for (auto _ : state) {
+    const InstanceMasks m = segmenter.segment(f->image, f->image, ctx);
+    instances = m.scores.size();
+    moving = static_cast<size_t>(std::count(m.moving_points.begin(), m.moving_points.end(), uint8_t{1}));
+  }
+  state.counters["instances"] = static_cast<double>(instances);
+  state.counters["moving_points"] = static_cast<double>(moving);
+}
+BENCHMARK(BM_LidarMotionSegmenter_Keyframe)->Unit(benchmark::kMillisecond);
+
+void BM_ScanAlignment(benchmark::State& state) {
+  const Frames* f = frames();
+  if (!f) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  double error_cm = 0;
+  for (auto _ : state) {
+    const lidar_motion::ScanAlignment a = lidar_motion::alignScans(f->next, f->scan, f->T_prev_t);
+    error_cm = 100.0 * (f->T_next_t * a.T_target_source).translation().norm();
+  }
+  state.counters["error_vs_gt_cm"] = error_cm;
+}
+BENCHMARK(BM_ScanAlignment)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

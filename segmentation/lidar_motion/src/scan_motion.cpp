@@ -36,11 +36,22 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
   const float max_sq = static_cast<float>(config.max_range * config.max_range);
   for (uint32_t i = 0; i < scan_t.size(); ++i)
     if (!ground[i] && scan_t.xyz[i].allFinite() && scan_t.xyz[i].squaredNorm() < max_sq) candidates.push_back(i);
-  // The strongest evidence of any neighbour per candidate (seen through beats consistent).
-  std::vector<Evidence> evidence(scan_t.size(), Evidence::kUnknown);
+  // Votes of the neighbours per candidate, then one verdict per point.
+  std::vector<uint16_t> through(scan_t.size(), 0), consistent(scan_t.size(), 0);
   for (const NeighbourScan& n : neighbours) {
     const std::vector<Evidence> e = seenThrough(scan_t, candidates, n, config);
-    for (size_t k = 0; k < candidates.size(); ++k) evidence[candidates[k]] = std::max(evidence[candidates[k]], e[k]);
+    for (size_t k = 0; k < candidates.size(); ++k) {
+      through[candidates[k]] += e[k] == Evidence::kSeenThrough;
+      consistent[candidates[k]] += e[k] == Evidence::kConsistent;
+    }
+  }
+  std::vector<Evidence> evidence(scan_t.size(), Evidence::kUnknown);
+  for (uint32_t i : candidates) {
+    const double votes = through[i] + consistent[i];
+    if (through[i] >= std::max<size_t>(1, config.min_see_through_votes) && through[i] >= config.min_vote_share * votes)
+      evidence[i] = Evidence::kSeenThrough;
+    else if (votes > 0)
+      evidence[i] = Evidence::kConsistent;
   }
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {

@@ -57,11 +57,15 @@ DynamicFilterResult DynamicFilter::filter(const PointCloud& scan, const Instance
   r.removal.assign(n, Removal::kKept);
   r.counts.input = n;
   r.visual_exclusion = visualExclusionMask(masks);  // validates the mask size
-  const bool have_mask = !masks.ids.empty();
+  if (!masks.moving_points.empty() && masks.moving_points.size() != n)
+    throw Error("dynamic filter: the segmenter flagged " + std::to_string(masks.moving_points.size()) +
+                " points of a scan of " + std::to_string(n));
+  const bool have_flags = masks.hasMovingPoints();
+  const bool have_mask = !masks.ids.empty() || have_flags;
 
   // (b) mask step: project every point, remove those landing on a (slightly dilated) mask.
   Stopwatch watch;
-  const cv::Mat lidar_mask = have_mask ? masks.binary(config_.lidar_dilation_px) : cv::Mat();
+  const cv::Mat lidar_mask = masks.ids.empty() ? cv::Mat() : masks.binary(config_.lidar_dilation_px);
   std::vector<uint8_t> in_image(n, 0);
   std::vector<uint8_t> masked(n, 0);
   for (size_t i = 0; i < n; ++i) {
@@ -69,7 +73,7 @@ DynamicFilterResult DynamicFilter::filter(const PointCloud& scan, const Instance
     if (!scan.xyz[i].allFinite() || !projectToPixel(scan.xyz[i], u, v)) continue;
     in_image[i] = 1;
     ++r.counts.in_image;
-    if (have_mask && lidar_mask.at<uint8_t>(v, u)) masked[i] = 1;
+    if (!lidar_mask.empty() && lidar_mask.at<uint8_t>(v, u)) masked[i] = 1;
   }
   r.mask_ms = watch.elapsedMs();
 
@@ -84,10 +88,19 @@ DynamicFilterResult DynamicFilter::filter(const PointCloud& scan, const Instance
       r.removal[i] = Removal::kMask;
       ++r.counts.mask_removed;
     }
+  // (b') points the segmenter flagged (it judged them in 3-D: ground or not, in view or not).
+  if (have_flags)
+    for (size_t i = 0; i < n; ++i)
+      if (masks.moving_points[i] && r.removal[i] == Removal::kKept && scan.xyz[i].allFinite()) {
+        r.removal[i] = Removal::kPointFlag;
+        ++r.counts.flag_removed;
+        masked[i] = 1;  // a seed of (c)
+        in_image[i] = 1;  // counts as seen: (c) then also reaches clusters outside the image
+      }
 
   // (c) cluster step: grow clusters from masked non-ground points over all non-ground points.
   watch.reset();
-  if (have_mask && config_.cluster_step && r.counts.mask_removed > 0) {
+  if (have_mask && config_.cluster_step && r.counts.mask_removed + r.counts.flag_removed > 0) {
     // Only clusters that contain a masked point matter, and those are rejected when wider than
     // cluster_max_extent; so points farther than that from every seed (in xy) can be left out:
     // a cluster cut there still spans at least cluster_max_extent and is rejected as before.

@@ -10,6 +10,7 @@ namespace riw::slam {
 AsyncSegmenter::AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only)
     : segmenter_(std::move(segmenter)), name_(segmenter_ ? segmenter_->name() : "none"), latest_only_(latest_only) {
   if (!segmenter_) throw Error("AsyncSegmenter needs a segmenter");
+  needs_ = segmenter_->needs();
   worker_ = std::thread([this] { workerLoop(); });
 }
 
@@ -104,6 +105,10 @@ void AsyncSegmenter::workerLoop() {
       ctx.gt_moving_mask = req.gt_moving_mask;
       ctx.scan = req.scan.get();
       ctx.calib = req.calib.get();
+      ctx.previous_scan = req.previous_scan.get();
+      ctx.next_scan = req.next_scan.get();
+      ctx.T_t_tm1 = req.T_t_tm1;
+      ctx.T_t_t1 = req.T_t_t1;
       res.masks = segmenter_->segment(req.image_t, req.image_t1, ctx);
     } catch (const std::exception& e) {
       res.error = e.what();

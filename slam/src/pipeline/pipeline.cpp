@@ -114,6 +114,9 @@ struct Pipeline::Impl {
   SE3 T_cam2_velo, T_velo_cam2;
   lidar::LidarOdometry lidar;
   std::shared_ptr<const PointCloud> first_scan;  // until the second frame's motion bootstrap
+  // The last frame's scan (a copy, kept only for a segmenter that needs the neighbour scans).
+  std::shared_ptr<const PointCloud> last_scan;
+  std::optional<size_t> last_scan_frame;
   std::optional<DynamicFilter> dynamic;  // visual-lidar mode (it needs the image size)
   std::unique_ptr<visual::DirectTracker> tracker;
   visual::KeyframeSelector selector;
@@ -303,7 +306,10 @@ struct Pipeline::Impl {
     return true;
   }
 
-  void submit(PendingKeyframe& p, const cv::Mat& next_image) {
+  bool segmenterNeedsScans() const { return segmenter && segmenter->needs().neighbour_scans; }
+
+  /// `next_scan`: frame t+1's scan when the segmenter needs it (null at the end of the sequence).
+  void submit(PendingKeyframe& p, const cv::Mat& next_image, const PointCloud* next_scan = nullptr) {
     if (!segmenter) return;
     SegmentationRequest req;
     req.keyframe_id = p.frame;
@@ -312,6 +318,15 @@ struct Pipeline::Impl {
     req.gt_moving_mask = p.gt_mask;
     req.scan = p.scan;
     req.calib = std::make_shared<KittiCalibration>(calib);
+    if (segmenterNeedsScans()) {
+      req.previous_scan = p.previous_scan;
+      req.T_t_tm1 = p.T_t_tm1;
+      if (next_scan) {
+        req.next_scan = std::make_shared<const PointCloud>(*next_scan);
+        // Frame t+1 is not tracked yet: constant velocity from the frame before t.
+        if (p.T_t_tm1) req.T_t_t1 = p.T_t_tm1->inverse();
+      }
+    }
     segmenter->submit(std::move(req));
     p.submitted = true;
   }
@@ -351,7 +366,7 @@ struct Pipeline::Impl {
     if (first_scan) bootstrapMotion(f);
     // Segmentation of the pending keyframe (needs this image) runs while this frame is tracked.
     for (PendingKeyframe& p : pending) {
-      if (!p.submitted) submit(p, f.image);
+      if (!p.submitted) submit(p, f.image, &f.scan);
       else ++p.waited;
     }
     // Frames are tracked against the last masked keyframe while the newest waits for its masks,
@@ -426,6 +441,10 @@ struct Pipeline::Impl {
     p.frame = f.index;
     p.image = f.image;
     p.gt_mask = f.gt_moving_mask;
+    if (segmenterNeedsScans() && last_scan && last_scan_frame && graph.hasPose(*last_scan_frame)) {
+      p.previous_scan = last_scan;
+      p.T_t_tm1 = (T_world_cam * T_cam2_velo).inverse() * graph.pose(*last_scan_frame);
+    }
     p.scan = std::make_shared<PointCloud>(std::move(f.scan));
     if (!tracker->hasKeyframe()) first_scan = p.scan;  // for bootstrapMotion, shared (not copied)
     if (!segmenter || !tracker->hasKeyframe()) {
@@ -447,13 +466,20 @@ Pipeline::~Pipeline() = default;
 void Pipeline::process(PipelineFrame frame) {
   if (impl_->finished) throw Error("Pipeline::process after finish()");
   Stopwatch total;
+  std::shared_ptr<const PointCloud> scan_copy;  // the next keyframe's previous scan
+  if (impl_->segmenterNeedsScans()) scan_copy = std::make_shared<const PointCloud>(frame.scan);
+  const size_t index = frame.index;
   if (impl_->config.mode == PipelineMode::kLidar) impl_->processLidar(frame);
   else impl_->processVisual(frame);
+  impl_->last_scan = std::move(scan_copy);
+  impl_->last_scan_frame = index;
   impl_->timings.add("frame_total", total.elapsedMs());
 }
 
 void Pipeline::skipFrame(size_t index, const std::string& reason) {
   Impl& s = *impl_;
+  s.last_scan.reset();  // the next keyframe has no previous scan
+  s.last_scan_frame.reset();
   FrameReport fr;
   fr.frame = index;
   fr.tracking_ok = false;

@@ -40,8 +40,13 @@ inline bool isMovingClass(uint16_t cls) { return cls >= 252 && cls <= 259; }
 struct InstanceMasks {
   cv::Mat ids;
   std::map<uint16_t, float> scores;
+  // Optional per-point moving flags (1 = moving) for the scan the segmenter was given, from a
+  // segmenter that sees the LiDAR (lidar-motion): they reach points outside the camera's view.
+  std::vector<uint8_t> moving_points;
 
-  bool empty() const { return ids.empty() || scores.empty(); }
+  /// No instance in the image and no moving point.
+  bool empty() const { return (ids.empty() || scores.empty()) && !hasMovingPoints(); }
+  bool hasMovingPoints() const;
   /// Binary CV_8UC1 mask (255 where any instance), optionally dilated by `radius` pixels.
   cv::Mat binary(int dilate_radius = 0) const;
 };

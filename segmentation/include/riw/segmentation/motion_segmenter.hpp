@@ -4,10 +4,12 @@
 // TorchScript segmenter register themselves from riw::riwnet.
 #include <riw/core/camera.hpp>
 #include <riw/core/point_cloud.hpp>
+#include <riw/core/se3.hpp>
 
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,13 +20,26 @@ struct SegmentationContext {
   cv::Mat gt_moving_mask;        // CV_16UC1 dataset mask of frame t, may be empty
   const PointCloud* scan = nullptr;  // frame t scan with labels, may be null
   const KittiCalibration* calib = nullptr;  // to project labelled scan points into image_2
+  // The neighbour scans, given to a segmenter whose needs() ask for them (velodyne frames), and
+  // the caller's estimates of their poses in frame t's velodyne frame (p_t = T_t_t1 * p_t1);
+  // a pose is absent when the caller has none (the segmenter then estimates it).
+  const PointCloud* previous_scan = nullptr;  // frame t-1, may be null
+  const PointCloud* next_scan = nullptr;      // frame t+1, may be null
+  std::optional<SE3> T_t_tm1, T_t_t1;
+};
+
+/// Inputs beyond the images that a segmenter wants; callers skip the cost of the others.
+struct SegmenterNeeds {
+  bool neighbour_scans = false;  // SegmentationContext::previous_scan / next_scan and their poses
 };
 
 class MotionSegmenter {
  public:
   virtual ~MotionSegmenter() = default;
   virtual std::string name() const = 0;
-  /// Instance masks of image_t (uint16 ids, 0 = static) with a score per instance.
+  virtual SegmenterNeeds needs() const { return {}; }
+  /// Instance masks of image_t (uint16 ids, 0 = static) with a score per instance, and
+  /// optionally per-point moving flags of ctx.scan (InstanceMasks::moving_points).
   virtual InstanceMasks segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext& ctx) = 0;
 };
 

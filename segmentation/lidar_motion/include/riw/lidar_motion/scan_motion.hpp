@@ -27,6 +27,11 @@ struct ScanMotionConfig {
   double min_height = 0.8, max_height = 3.5;  // m
   double min_flagged_share = 0.3;        // seen through / (seen through + consistent) in a cluster
   size_t min_flagged_points = 10;
+  // A point is seen through when at least this many neighbours saw through it and they are at
+  // least min_vote_share of those that saw it or through it. 1 and 0: any one neighbour (two
+  // scans, online); autolabel asks more of a dozen neighbours, as the map's visibility check does.
+  size_t min_see_through_votes = 1;
+  double min_vote_share = 0.0;
 };
 
 /// One neighbour scan (sensor frame) and the pose of scan t in its frame: q = T_other_t * p.
@@ -52,7 +57,7 @@ enum class Evidence : uint8_t {
 std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<uint32_t>& candidates,
                                  const NeighbourScan& other, const ScanMotionConfig& config);
 
-/// The moving car-sized clusters of scan t, from any of the neighbours (null scans skipped).
+/// The moving car-sized clusters of scan t from the neighbours' votes (null scans skipped).
 ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
                                 const ScanMotionConfig& config);
 

@@ -4,6 +4,8 @@
 // points projecting into the mask are removed, (c) non-ground points are clustered and a whole
 // cluster goes when most of its in-image points are masked, so a car that is half outside the
 // camera's field of view is removed entirely, (d) everything removed is returned separately.
+// A segmenter that sees the LiDAR (lidar-motion) also flags scan points directly; (b') removes
+// those, inside the camera's view or not, and they seed (c) like masked points.
 #include <riw/core/camera.hpp>
 #include <riw/core/point_cloud.hpp>
 #include <riw/slam/dynamic/ground.hpp>
@@ -38,7 +40,7 @@ struct DynamicFilterConfig {
 };
 
 /// Why a point was removed.
-enum class Removal : uint8_t { kKept = 0, kMask = 1, kCluster = 2 };
+enum class Removal : uint8_t { kKept = 0, kMask = 1, kCluster = 2, kPointFlag = 3 };
 
 struct DynamicFilterCounts {
   size_t input = 0;             // points in the scan
@@ -46,9 +48,10 @@ struct DynamicFilterCounts {
   size_t ground = 0;            // points classified as ground
   size_t mask_removed = 0;      // removed by the mask step (b)
   size_t cluster_removed = 0;   // removed additionally by the cluster step (c)
+  size_t flag_removed = 0;      // flagged by the segmenter (InstanceMasks::moving_points), not masked
   size_t clusters_tested = 0;   // clusters touching a mask
   size_t clusters_removed = 0;  // of those, removed
-  size_t removed() const { return mask_removed + cluster_removed; }
+  size_t removed() const { return mask_removed + cluster_removed + flag_removed; }
 };
 
 struct DynamicFilterResult {
@@ -66,7 +69,8 @@ class DynamicFilter {
   DynamicFilter(const DynamicFilterConfig& config, const KittiCalibration& calibration, cv::Size image_size);
 
   /// Runs (a)-(d) on a scan in the velodyne frame. Empty masks remove nothing. Masks of another
-  /// size than the image throw riw::Error. Non-finite points are kept untouched.
+  /// size than the image, or moving_points of another size than the scan, throw riw::Error.
+  /// Non-finite points are kept untouched.
   DynamicFilterResult filter(const PointCloud& scan, const InstanceMasks& masks) const;
 
   /// (a) alone: the dilated binary mask (zeros of the image size when masks are empty).

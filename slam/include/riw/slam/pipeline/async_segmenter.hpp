@@ -25,6 +25,10 @@ struct SegmentationRequest {
   cv::Mat gt_moving_mask;                 // for the oracle
   std::shared_ptr<const PointCloud> scan;  // labelled scan of frame t, may be null
   std::shared_ptr<const KittiCalibration> calib;
+  // For a segmenter that needs the neighbour scans (own copies; null when absent) and the
+  // pipeline's estimates of their poses in frame t (SegmentationContext's T_t_tm1, T_t_t1).
+  std::shared_ptr<const PointCloud> previous_scan, next_scan;
+  std::optional<SE3> T_t_tm1, T_t_t1;
 };
 
 struct SegmentationResult {
@@ -65,12 +69,15 @@ class AsyncSegmenter : public MaskSource {
   void cancel(size_t keyframe_id) override;
   size_t pending() const;
   const std::string& segmenterName() const { return name_; }
+  /// What the wrapped segmenter needs besides the images (read once at construction).
+  const SegmenterNeeds& needs() const { return needs_; }
 
  private:
   void workerLoop();
 
   std::unique_ptr<MotionSegmenter> segmenter_;
   std::string name_;
+  SegmenterNeeds needs_;
   bool latest_only_ = false;
   mutable std::mutex mutex_;
   std::condition_variable work_cv_, done_cv_;

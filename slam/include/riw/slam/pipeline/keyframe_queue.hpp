@@ -21,6 +21,9 @@ struct PendingKeyframe {
   size_t frame = 0;
   cv::Mat image, gt_mask;
   std::shared_ptr<PointCloud> scan;
+  // The previous frame's scan and pose in this keyframe's frame, for a segmenter that needs them.
+  std::shared_ptr<const PointCloud> previous_scan;
+  std::optional<SE3> T_t_tm1;
   std::optional<size_t> tracker_id;   // set when the keyframe entered the tracker before its masks
   bool tracked_before_masks = false;  // ... because the reference grew poor (kAsync), not as frame 0
   bool masks_late = false;            // kAsync: refined without masks after max_mask_lag frames

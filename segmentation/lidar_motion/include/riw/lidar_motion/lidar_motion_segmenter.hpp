@@ -1,0 +1,53 @@
+#pragma once
+// The `lidar-motion` segmenter: moving cars of keyframe t from its neighbour scans, no training.
+// The scans of t-1 and t+1 come with the context (the segmenter says so in needs()), the
+// predicted poses are refined by scan-to-scan ICP, detectMovingClusters finds the car-sized
+// clusters the neighbours see through, and the result is both per-point flags for the scan
+// (the dynamic filter removes them in and out of the camera's view) and instance masks of
+// image_2 (the clusters' points projected and made dense).
+#include <riw/lidar_motion/scan_alignment.hpp>
+#include <riw/lidar_motion/scan_motion.hpp>
+#include <riw/segmentation/motion_segmenter.hpp>
+
+#include <optional>
+
+namespace riw::lidar_motion {
+
+struct LidarMotionSegmenterConfig {
+  ScanMotionConfig motion;
+  ScanAlignmentConfig alignment;
+  bool refine_poses = true;    // ICP from the predicted pose (false: use it as given)
+  int mask_point_radius = 3;   // px, disc drawn per projected point (HDL-64E rows are ~5 px apart)
+  int mask_closing = 9;        // px, closing kernel that fills between the rows
+  size_t min_mask_points = 10; // projected points a cluster needs for an image mask
+};
+
+/// Options: refine_poses=true|false, max_range=M, min_flagged_share=S, min_flagged_points=N,
+/// mask_point_radius=PX; other keys are ignored (compare passes options to every segmenter).
+/// Throws riw::Error for a bad value.
+LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& options);
+
+class LidarMotionSegmenter final : public MotionSegmenter {
+ public:
+  explicit LidarMotionSegmenter(LidarMotionSegmenterConfig config = {});
+  std::string name() const override { return "lidar-motion"; }
+  SegmenterNeeds needs() const override;
+  /// Throws riw::Error when the context has no scan or neither neighbour scan.
+  InstanceMasks segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext& ctx) override;
+
+ private:
+  LidarMotionSegmenterConfig config_;
+  // The last estimated motion T_t_t1, the prediction when a context brings none (frames in order).
+  std::optional<SE3> last_T_t_t1_;
+};
+
+/// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,
+/// drawn as discs and closed; ids 1..n in cluster order, nearer clusters drawn over farther ones.
+/// A cluster with fewer than min_mask_points projected points gets no mask (its score is absent).
+InstanceMasks clusterMasks(const PointCloud& scan, const ScanMotion& motion, const KittiCalibration& calib, cv::Size size,
+                           const LidarMotionSegmenterConfig& config);
+
+/// Adds "lidar-motion" to the registry.
+void registerSegmenters(SegmenterRegistry& registry);
+
+}  // namespace riw::lidar_motion

@@ -1,0 +1,155 @@
+#include <riw/core/error.hpp>
+#include <riw/lidar_motion/lidar_motion_segmenter.hpp>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace riw::lidar_motion {
+
+namespace {
+
+double parseNumber(const std::string& key, const std::string& value) {
+  size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != value.size() || value.empty() || !std::isfinite(v))
+    throw Error("lidar-motion segmenter option '" + key + "': not a number: '" + value + "'");
+  return v;
+}
+
+size_t parseCount(const std::string& key, const std::string& value) {
+  const double v = parseNumber(key, value);
+  if (v < 0 || v != std::floor(v)) throw Error("lidar-motion segmenter option '" + key + "': not a count: '" + value + "'");
+  return static_cast<size_t>(v);
+}
+
+/// The context's pose, else a fallback, refined against scan t when configured. Without any
+/// prediction (the first frames) ICP also starts from motions along the driving axis, as far as
+/// a car drives in a frame at highway speed, and keeps the start that matches most points:
+/// from "no motion", ICP does not converge beyond about a metre.
+SE3 neighbourPose(const PointCloud& neighbour, const PointCloud& scan_t, const std::optional<SE3>& given,
+                  const std::optional<SE3>& fallback, const LidarMotionSegmenterConfig& config) {
+  const SE3 initial = given ? *given : fallback.value_or(SE3());
+  if (!config.refine_poses) return initial;
+  std::vector<SE3> starts{initial};
+  if (!given && !fallback)
+    for (double x : {-3.0, -1.5, 1.5, 3.0}) starts.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, 0));
+  std::optional<ScanAlignment> best;
+  for (const SE3& start : starts) {
+    const ScanAlignment a = alignScans(neighbour, scan_t, start, config.alignment);
+    if (a.ok && (!best || a.matches > best->matches)) best = a;
+  }
+  return best ? best->T_target_source : initial;
+}
+
+}  // namespace
+
+LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& options) {
+  LidarMotionSegmenterConfig c;
+  for (const auto& [key, value] : options) {
+    if (key == "refine_poses") {
+      if (value != "true" && value != "false")
+        throw Error("lidar-motion segmenter option 'refine_poses': expected true or false, got '" + value + "'");
+      c.refine_poses = value == "true";
+    } else if (key == "max_range") {
+      c.motion.max_range = parseNumber(key, value);
+    } else if (key == "min_flagged_share") {
+      c.motion.min_flagged_share = parseNumber(key, value);
+    } else if (key == "min_flagged_points") {
+      c.motion.min_flagged_points = parseCount(key, value);
+    } else if (key == "mask_point_radius") {
+      c.mask_point_radius = static_cast<int>(parseCount(key, value));
+    }
+    // Other keys are ignored, as by every segmenter: compare passes its unprefixed options to all.
+  }
+  return c;
+}
+
+LidarMotionSegmenter::LidarMotionSegmenter(LidarMotionSegmenterConfig config) : config_(std::move(config)) {}
+
+SegmenterNeeds LidarMotionSegmenter::needs() const {
+  SegmenterNeeds n;
+  n.neighbour_scans = true;
+  return n;
+}
+
+InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Mat&, const SegmentationContext& ctx) {
+  if (!ctx.scan) throw Error("lidar-motion segmenter: the context has no scan of frame t");
+  if (!ctx.next_scan && !ctx.previous_scan)
+    throw Error("lidar-motion segmenter: the context has neither neighbour scan (frames t-1, t+1)");
+  const PointCloud& scan = *ctx.scan;
+  std::vector<NeighbourScan> neighbours;
+  const std::optional<SE3> predicted = last_T_t_t1_;
+  if (ctx.next_scan) {
+    const SE3 T_t_t1 = neighbourPose(*ctx.next_scan, scan, ctx.T_t_t1, predicted, config_);
+    last_T_t_t1_ = T_t_t1;
+    neighbours.push_back({ctx.next_scan, T_t_t1.inverse()});
+  }
+  if (ctx.previous_scan) {
+    // Without a next scan the last motion is still the best guess for t-1 -> t.
+    std::optional<SE3> previous_guess;
+    if (predicted) previous_guess = predicted->inverse();
+    const SE3 T_t_tm1 = neighbourPose(*ctx.previous_scan, scan, ctx.T_t_tm1, previous_guess, config_);
+    if (!ctx.next_scan) last_T_t_t1_ = T_t_tm1.inverse();
+    neighbours.push_back({ctx.previous_scan, T_t_tm1.inverse()});
+  }
+  const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
+  InstanceMasks masks;
+  if (ctx.calib && !image_t.empty()) masks = clusterMasks(scan, motion, *ctx.calib, image_t.size(), config_);
+  else if (!image_t.empty()) masks.ids = cv::Mat::zeros(image_t.size(), CV_16UC1);
+  masks.moving_points = motion.moving;
+  return masks;
+}
+
+InstanceMasks clusterMasks(const PointCloud& scan, const ScanMotion& motion, const KittiCalibration& calib, cv::Size size,
+                           const LidarMotionSegmenterConfig& config) {
+  InstanceMasks masks;
+  masks.ids = cv::Mat::zeros(size, CV_16UC1);
+  // Mean range per cluster: draw the farthest first so nearer cars cover what they hide.
+  std::vector<double> range(motion.clusters.size(), 0.0);
+  for (size_t c = 0; c < motion.clusters.size(); ++c) {
+    for (uint32_t i : motion.clusters[c]) range[c] += scan.xyz[i].norm();
+    range[c] /= std::max<size_t>(1, motion.clusters[c].size());
+  }
+  std::vector<size_t> order(motion.clusters.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return range[a] > range[b]; });
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(config.mask_closing, config.mask_closing));
+  for (size_t c : order) {
+    std::vector<cv::Point> pixels;
+    for (uint32_t i : motion.clusters[c]) {
+      const auto uv = calib.projectVelodyne(2, scan.xyz[i].cast<double>());
+      if (!uv) continue;
+      const cv::Point px(static_cast<int>(std::lround((*uv)(0))), static_cast<int>(std::lround((*uv)(1))));
+      if (px.x >= 0 && px.y >= 0 && px.x < size.width && px.y < size.height) pixels.push_back(px);
+    }
+    if (pixels.size() < config.min_mask_points) continue;
+    cv::Mat canvas = cv::Mat::zeros(size, CV_8UC1);
+    for (const cv::Point& px : pixels) cv::circle(canvas, px, config.mask_point_radius, cv::Scalar(255), cv::FILLED);
+    cv::morphologyEx(canvas, canvas, cv::MORPH_CLOSE, kernel);
+    const auto id = static_cast<uint16_t>(c + 1);
+    masks.ids.setTo(cv::Scalar(id), canvas);
+    masks.scores[id] = c < motion.scores.size() ? motion.scores[c] : 1.0f;
+  }
+  // A cluster drawn over entirely by nearer ones has no pixel left: drop its score.
+  for (auto it = masks.scores.begin(); it != masks.scores.end();) {
+    if (cv::countNonZero(masks.ids == it->first) == 0) it = masks.scores.erase(it);
+    else ++it;
+  }
+  return masks;
+}
+
+void registerSegmenters(SegmenterRegistry& registry) {
+  registry.add("lidar-motion", [](const SegmenterOptions& o) {
+    return std::make_unique<LidarMotionSegmenter>(lidarMotionConfigFromOptions(o));
+  });
+}
+
+}  // namespace riw::lidar_motion

@@ -1,0 +1,116 @@
+#include <riw/lidar_motion/scan_alignment.hpp>
+#include <riw/slam/lidar/kd_tree.hpp>
+#include <riw/slam/lidar/voxel_filter.hpp>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace riw::lidar_motion {
+
+namespace {
+
+std::vector<Eigen::Vector3f> usablePoints(const PointCloud& scan, double min_range, double max_range, double voxel) {
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(scan.size());
+  const float lo = static_cast<float>(min_range * min_range), hi = static_cast<float>(max_range * max_range);
+  for (const Eigen::Vector3f& p : scan.xyz) {
+    if (!p.allFinite()) continue;
+    const float r2 = p.squaredNorm();
+    if (r2 >= lo && r2 <= hi) points.push_back(p);
+  }
+  return slam::lidar::voxelDownsample(points, voxel);
+}
+
+/// Reference points with a local plane: point, unit normal (zero normal = no plane).
+struct PlaneMap {
+  slam::lidar::KdTree tree;
+  std::vector<Eigen::Vector3f> normals;
+};
+
+PlaneMap buildPlaneMap(std::vector<Eigen::Vector3f> points, const ScanAlignmentConfig& config) {
+  PlaneMap map;
+  map.tree.build(std::move(points));
+  const std::vector<Eigen::Vector3f>& pts = map.tree.points();
+  map.normals.assign(pts.size(), Eigen::Vector3f::Zero());
+  const int k = std::max(3, config.normal_neighbours);
+  std::vector<uint32_t> idx(k);
+  std::vector<float> d2(k);
+  const float gate = static_cast<float>(4.0 * config.target_voxel * 4.0 * config.target_voxel);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const int n = map.tree.knn(pts[i], k, idx.data(), d2.data(), gate);
+    if (n < 5) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int j = 0; j < n; ++j) mean += pts[idx[j]].cast<double>();
+    mean /= n;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (int j = 0; j < n; ++j) {
+      const Eigen::Vector3d d = pts[idx[j]].cast<double>() - mean;
+      cov += d * d.transpose();
+    }
+    cov /= n;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    // The smallest eigenvalue is the plane's mean squared thickness.
+    if (eig.eigenvalues()(0) > config.max_plane_thickness * config.max_plane_thickness) continue;
+    map.normals[i] = eig.eigenvectors().col(0).cast<float>();
+  }
+  return map;
+}
+
+}  // namespace
+
+ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, const SE3& initial,
+                         const ScanAlignmentConfig& config) {
+  ScanAlignment out;
+  out.T_target_source = initial;
+  const std::vector<Eigen::Vector3f> src = usablePoints(source, config.min_range, config.max_range, config.source_voxel);
+  PlaneMap map = buildPlaneMap(usablePoints(target, config.min_range, config.max_range, config.target_voxel), config);
+  if (src.size() < config.min_matches || map.tree.size() < config.min_matches) return out;
+  SE3 T = initial;
+  const int iterations = std::max(1, config.max_iterations);
+  for (int it = 0; it < iterations; ++it) {
+    // The gate shrinks geometrically from the first iteration's to the final one's.
+    const double s = iterations > 1 ? std::min(1.0, it / (0.5 * iterations)) : 1.0;
+    const double gate = config.max_correspondence * std::pow(config.min_correspondence / config.max_correspondence, s);
+    const float gate_sq = static_cast<float>(gate * gate);
+    const Eigen::Matrix3d R = T.rotation();
+    const Eigen::Vector3d t = T.translation();
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    size_t matches = 0;
+    double sum_sq = 0;
+    for (const Eigen::Vector3f& p : src) {
+      const Eigen::Vector3d q = R * p.cast<double>() + t;
+      uint32_t j = 0;
+      float d2 = 0;
+      if (map.tree.knn(q.cast<float>(), 1, &j, &d2, gate_sq) < 1) continue;
+      const Eigen::Vector3d n = map.normals[j].cast<double>();
+      if (n.isZero()) continue;
+      const double r = n.dot(q - map.tree.points()[j].cast<double>());
+      // Left perturbation T <- exp(xi) T: d r / d xi = [n^T, (q x n)^T].
+      Eigen::Matrix<double, 6, 1> J;
+      J << n, q.cross(n);
+      const double w = std::abs(r) <= config.huber ? 1.0 : config.huber / std::abs(r);
+      H += w * J * J.transpose();
+      g += w * J * r;
+      ++matches;
+      sum_sq += r * r;
+    }
+    out.matches = matches;
+    out.iterations = it + 1;
+    if (matches < config.min_matches) return out;
+    out.rms_residual = std::sqrt(sum_sq / static_cast<double>(matches));
+    const Vector6d xi = H.ldlt().solve(-g);
+    if (!xi.allFinite()) return out;
+    T = SE3::exp(xi) * T;
+    if (xi.norm() < config.converged && s >= 1.0) break;
+  }
+  out.T_target_source = T;
+  out.ok = true;
+  return out;
+}
+
+}  // namespace riw::lidar_motion
