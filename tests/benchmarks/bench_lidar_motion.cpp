@@ -1,8 +1,9 @@
 // The LiDAR motion test per keyframe on real scans (kitti-mini 01, frame 4 with frames 3 and 5,
 // ground-truth poses), on one core: ground classification, two range images, clustering
 // (BM_LidarMotion_Keyframe); the whole `lidar-motion` segmenter from constant-velocity
-// predictions, i.e. plus two scan-to-scan ICP refinements and the image masks
-// (BM_LidarMotionSegmenter_Keyframe); one ICP alone (BM_ScanAlignment).
+// predictions, plus the image masks
+// (BM_LidarMotionSegmenter_Keyframe; the pipeline's case: no ICP); the same without poses, i.e.
+// with two ICP refinements (..._KeyframeWithoutPoses); one ICP alone (BM_ScanAlignment).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
@@ -87,6 +88,27 @@ void BM_LidarMotionSegmenter_Keyframe(benchmark::State& state) {
   state.counters["moving_points"] = static_cast<double>(moving);
 }
 BENCHMARK(BM_LidarMotionSegmenter_Keyframe)->Unit(benchmark::kMillisecond);
+
+/// Without poses in the context (segment-eval without --poses): two ICP refinements from the
+/// segmenter's last estimate, primed here by one call.
+void BM_LidarMotionSegmenter_KeyframeWithoutPoses(benchmark::State& state) {
+  const Frames* f = frames();
+  if (!f) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  SegmentationContext ctx;
+  ctx.scan = &f->scan;
+  ctx.previous_scan = &f->previous;
+  ctx.next_scan = &f->next;
+  ctx.calib = &f->calib;
+  lidar_motion::LidarMotionSegmenter segmenter;
+  segmenter.segment(f->image, f->image, ctx);
+  size_t instances = 0;
+  for (auto _ : state) instances = segmenter.segment(f->image, f->image, ctx).scores.size();
+  state.counters["instances"] = static_cast<double>(instances);
+}
+BENCHMARK(BM_LidarMotionSegmenter_KeyframeWithoutPoses)->Unit(benchmark::kMillisecond);
 
 void BM_ScanAlignment(benchmark::State& state) {
   const Frames* f = frames();

@@ -3,6 +3,8 @@
 // moves. kitti-mini 08 has no trustworthy poses in its first frames (../shared/data/README).
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
+#include <riw/lidar_motion/autolabel.hpp>
+#include <riw/lidar_motion/lidar_motion_segmenter.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
 #include <riw/segmentation/moving_point_iou.hpp>
 
@@ -49,13 +51,69 @@ TEST(LidarMotionKitti, MovingPointIouAndFalseClustersOnRealScans) {
                    "kitti-gt-poses/poses");
   const SequenceScore s01 = scoreSequence("01"), s05 = scoreSequence("05"), s07 = scoreSequence("07");
   EXPECT_EQ(s01.frames, 8u);
-  // Measured (printed): 01 IoU 53.5 % (FP 50 points), 05 54.6 % (FP 10), 07 0 % (its 1,422
-  // moving points are missed, FP 0). Limits: IoU at 1/1.5 of those, false positives at most
-  // 100 points on 05 and 07 (static scenes must stay static).
-  EXPECT_GE(s01.counts.iou(), 0.35);
+  // Measured (printed): 01 IoU 77.3 % (FP 162 points), 05 54.6 % (FP 10), 07 0 % (its 1,422
+  // moving points are missed, FP 0: slow movers inside building-sized clusters). Limits: IoU at
+  // 1/1.5 of those, false positives at most 100 points on 05 and 07 (static scenes stay static).
+  EXPECT_GE(s01.counts.iou(), 0.51);
   EXPECT_GE(s05.counts.iou(), 0.36);
   EXPECT_LE(s05.counts.false_positives, 100u);
   EXPECT_LE(s07.counts.false_positives, 100u);
+}
+
+/// The lidar-motion segmenter as segment-eval runs it without poses: every frame, the
+/// neighbours that exist, the motion estimated by its own ICP.
+MovingPointCounts scoreOnline(const std::string& name) {
+  const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/" + name), "", false);
+  std::vector<PointCloud> scans;
+  for (size_t i = 0; i < seq.size(); ++i) scans.push_back(seq.load(i).scan);
+  LidarMotionSegmenter segmenter;
+  MovingPointCounts c;
+  for (size_t t = 0; t < scans.size(); ++t) {
+    SegmentationContext ctx;
+    ctx.scan = &scans[t];
+    if (t > 0) ctx.previous_scan = &scans[t - 1];
+    if (t + 1 < scans.size()) ctx.next_scan = &scans[t + 1];
+    c += countMovingPoints(scans[t].label, segmenter.segment(cv::Mat(), cv::Mat(), ctx).moving_points);
+  }
+  std::printf("kitti-mini %s online: moving-point IoU %.1f %% (TP %zu, FP %zu, FN %zu)\n", name.c_str(), 100.0 * c.iou(),
+              c.true_positives, c.false_positives, c.false_negatives);
+  return c;
+}
+
+TEST(LidarMotionKitti, TheSegmenterEstimatesTheMotionItself) {
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/sequences/05", "kitti-mini/sequences/08");
+  // Measured: 01 65.9 % (FP 336), 05 55.1 % (FP 10), 08 7.4 % (FP 1122: its moving cars creep
+  // at 0.25-1 m/s, 2.5-10 cm between scans, far below the see-through margin). Limits: IoU at
+  // 1/1.5 of those; 05 (no car moves in view) at most 100 false points.
+  const MovingPointCounts c01 = scoreOnline("01"), c05 = scoreOnline("05"), c08 = scoreOnline("08");
+  EXPECT_GE(c01.iou(), 0.44);
+  EXPECT_GE(c05.iou(), 0.36);
+  EXPECT_LE(c05.false_positives, 100u);
+  EXPECT_GE(c08.iou(), 0.049);
+}
+
+TEST(LidarMotionKitti, AutolabelWithBothTimeDirections) {
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/sequences/05", "kitti-gt-poses/poses");
+  for (const std::string name : {"01", "05"}) {
+    const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/" + name), "", false);
+    const std::vector<SE3> cam0 = kitti::readPoses(test::sharedData("kitti-gt-poses/poses/" + name + ".txt"));
+    const SE3 Tr = seq.calibration().T_cam0_velo;
+    std::vector<SE3> poses;
+    std::vector<PointCloud> scans;
+    for (size_t i = 0; i < seq.size(); ++i) {
+      poses.push_back(Tr.inverse() * cam0.at(i) * Tr);
+      scans.push_back(seq.load(i).scan);
+    }
+    MovingPointCounts c;
+    for (size_t t = 0; t < scans.size(); ++t)
+      c += countMovingPoints(scans[t].label,
+                             labelFrame(t, scans.size(), [&](size_t i) -> const PointCloud& { return scans[i]; }, poses).moving);
+    std::printf("kitti-mini %s autolabel: moving-point IoU %.1f %% (TP %zu, FP %zu, FN %zu)\n", name.c_str(),
+                100.0 * c.iou(), c.true_positives, c.false_positives, c.false_negatives);
+    // Measured: 01 73.0 % (FP 236), 05 62.9 % (FP 12); limits at 1/1.5.
+    EXPECT_GE(c.iou(), name == "01" ? 0.48 : 0.42) << name;
+    if (name == "05") EXPECT_LE(c.false_positives, 100u);
+  }
 }
 
 }  // namespace

@@ -40,7 +40,7 @@ bool onBox(const Eigen::Vector3f& p_sensor, const Box& b) { return b.contains(p_
 
 LidarMotionSegmenterConfig exactPoses() {
   LidarMotionSegmenterConfig c;
-  c.refine_poses = false;
+  c.refine_poses = LidarMotionSegmenterConfig::Refine::kNever;
   return c;
 }
 
@@ -122,12 +122,12 @@ TEST(LidarMotionSegmenter, SaysWhatItNeedsAndRejectsAContextWithout) {
 
 TEST(LidarMotionSegmenter, ParsesItsOptions) {
   const LidarMotionSegmenterConfig c =
-      lidarMotionConfigFromOptions({{"refine_poses", "false"}, {"max_range", "30"}, {"min_flagged_points", "4"},
+      lidarMotionConfigFromOptions({{"refine_poses", "always"}, {"max_range", "30"}, {"min_flagged_points", "4"},
                                     {"model", "ignored.pt"}});
-  EXPECT_FALSE(c.refine_poses);
+  EXPECT_EQ(c.refine_poses, LidarMotionSegmenterConfig::Refine::kAlways);
   EXPECT_DOUBLE_EQ(c.motion.max_range, 30.0);
   EXPECT_EQ(c.motion.min_flagged_points, 4u);
-  EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"refine_poses", "maybe"}}); }).find("true or false"),
+  EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"refine_poses", "maybe"}}); }).find("auto, always or never"),
             std::string::npos);
   EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"max_range", "far"}}); }).find("not a number"),
             std::string::npos);

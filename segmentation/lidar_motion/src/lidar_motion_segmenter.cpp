@@ -34,16 +34,19 @@ size_t parseCount(const std::string& key, const std::string& value) {
 /// prediction (the first frames) ICP also starts from motions along the driving axis, as far as
 /// a car drives in a frame at highway speed, and keeps the start that matches most points:
 /// from "no motion", ICP does not converge beyond about a metre.
-SE3 neighbourPose(const PointCloud& neighbour, const PointCloud& scan_t, const std::optional<SE3>& given,
-                  const std::optional<SE3>& fallback, const LidarMotionSegmenterConfig& config) {
+SE3 neighbourPose(const PointCloud& neighbour, const PointCloud& scan_t, std::optional<AlignmentTarget>& target,
+                  const std::optional<SE3>& given, const std::optional<SE3>& fallback,
+                  const LidarMotionSegmenterConfig& config) {
+  using Refine = LidarMotionSegmenterConfig::Refine;
   const SE3 initial = given ? *given : fallback.value_or(SE3());
-  if (!config.refine_poses) return initial;
+  if (config.refine_poses == Refine::kNever || (config.refine_poses == Refine::kAuto && given)) return initial;
   std::vector<SE3> starts{initial};
   if (!given && !fallback)
     for (double x : {-3.0, -1.5, 1.5, 3.0}) starts.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, 0));
   std::optional<ScanAlignment> best;
+  if (!target) target.emplace(scan_t, config.alignment);  // scan t's planes serve both neighbours
   for (const SE3& start : starts) {
-    const ScanAlignment a = alignScans(neighbour, scan_t, start, config.alignment);
+    const ScanAlignment a = target->align(neighbour, start);
     if (a.ok && (!best || a.matches > best->matches)) best = a;
   }
   return best ? best->T_target_source : initial;
@@ -55,15 +58,23 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
   LidarMotionSegmenterConfig c;
   for (const auto& [key, value] : options) {
     if (key == "refine_poses") {
-      if (value != "true" && value != "false")
-        throw Error("lidar-motion segmenter option 'refine_poses': expected true or false, got '" + value + "'");
-      c.refine_poses = value == "true";
+      using Refine = LidarMotionSegmenterConfig::Refine;
+      if (value == "auto") c.refine_poses = Refine::kAuto;
+      else if (value == "always") c.refine_poses = Refine::kAlways;
+      else if (value == "never") c.refine_poses = Refine::kNever;
+      else throw Error("lidar-motion segmenter option 'refine_poses': expected auto, always or never, got '" + value + "'");
     } else if (key == "max_range") {
       c.motion.max_range = parseNumber(key, value);
     } else if (key == "min_flagged_share") {
       c.motion.min_flagged_share = parseNumber(key, value);
     } else if (key == "min_flagged_points") {
       c.motion.min_flagged_points = parseCount(key, value);
+    } else if (key == "min_height") {
+      c.motion.min_height = parseNumber(key, value);
+    } else if (key == "min_cluster_points") {
+      c.motion.min_cluster_points = parseCount(key, value);
+    } else if (key == "see_through_margin") {
+      c.motion.see_through_margin = parseNumber(key, value);
     } else if (key == "mask_point_radius") {
       c.mask_point_radius = static_cast<int>(parseCount(key, value));
     }
@@ -86,9 +97,10 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     throw Error("lidar-motion segmenter: the context has neither neighbour scan (frames t-1, t+1)");
   const PointCloud& scan = *ctx.scan;
   std::vector<NeighbourScan> neighbours;
+  std::optional<AlignmentTarget> target;  // built when a neighbour needs ICP
   const std::optional<SE3> predicted = last_T_t_t1_;
   if (ctx.next_scan) {
-    const SE3 T_t_t1 = neighbourPose(*ctx.next_scan, scan, ctx.T_t_t1, predicted, config_);
+    const SE3 T_t_t1 = neighbourPose(*ctx.next_scan, scan, target, ctx.T_t_t1, predicted, config_);
     last_T_t_t1_ = T_t_t1;
     neighbours.push_back({ctx.next_scan, T_t_t1.inverse()});
   }
@@ -96,7 +108,7 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     // Without a next scan the last motion is still the best guess for t-1 -> t.
     std::optional<SE3> previous_guess;
     if (predicted) previous_guess = predicted->inverse();
-    const SE3 T_t_tm1 = neighbourPose(*ctx.previous_scan, scan, ctx.T_t_tm1, previous_guess, config_);
+    const SE3 T_t_tm1 = neighbourPose(*ctx.previous_scan, scan, target, ctx.T_t_tm1, previous_guess, config_);
     if (!ctx.next_scan) last_T_t_t1_ = T_t_tm1.inverse();
     neighbours.push_back({ctx.previous_scan, T_t_tm1.inverse()});
   }

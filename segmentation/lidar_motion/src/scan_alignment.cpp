@@ -1,5 +1,4 @@
 #include <riw/lidar_motion/scan_alignment.hpp>
-#include <riw/slam/lidar/kd_tree.hpp>
 #include <riw/slam/lidar/voxel_filter.hpp>
 
 #include <Eigen/Cholesky>
@@ -25,50 +24,46 @@ std::vector<Eigen::Vector3f> usablePoints(const PointCloud& scan, double min_ran
   return slam::lidar::voxelDownsample(points, voxel);
 }
 
-/// Reference points with a local plane: point, unit normal (zero normal = no plane).
-struct PlaneMap {
-  slam::lidar::KdTree tree;
-  std::vector<Eigen::Vector3f> normals;
-};
-
-PlaneMap buildPlaneMap(std::vector<Eigen::Vector3f> points, const ScanAlignmentConfig& config) {
-  PlaneMap map;
-  map.tree.build(std::move(points));
-  const std::vector<Eigen::Vector3f>& pts = map.tree.points();
-  map.normals.assign(pts.size(), Eigen::Vector3f::Zero());
-  const int k = std::max(3, config.normal_neighbours);
-  std::vector<uint32_t> idx(k);
-  std::vector<float> d2(k);
-  const float gate = static_cast<float>(4.0 * config.target_voxel * 4.0 * config.target_voxel);
-  for (size_t i = 0; i < pts.size(); ++i) {
-    const int n = map.tree.knn(pts[i], k, idx.data(), d2.data(), gate);
-    if (n < 5) continue;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int j = 0; j < n; ++j) mean += pts[idx[j]].cast<double>();
-    mean /= n;
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int j = 0; j < n; ++j) {
-      const Eigen::Vector3d d = pts[idx[j]].cast<double>() - mean;
-      cov += d * d.transpose();
-    }
-    cov /= n;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-    // The smallest eigenvalue is the plane's mean squared thickness.
-    if (eig.eigenvalues()(0) > config.max_plane_thickness * config.max_plane_thickness) continue;
-    map.normals[i] = eig.eigenvectors().col(0).cast<float>();
-  }
-  return map;
-}
-
 }  // namespace
 
-ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, const SE3& initial,
-                         const ScanAlignmentConfig& config) {
+AlignmentTarget::AlignmentTarget(const PointCloud& target, const ScanAlignmentConfig& config) : config_(config) {
+  tree_.build(usablePoints(target, config.min_range, config.max_range, config.target_voxel));
+  normals_.assign(tree_.size(), Eigen::Vector3f::Zero());
+  fitted_.assign(tree_.size(), 0);
+}
+
+const Eigen::Vector3f& AlignmentTarget::normal(uint32_t j) const {
+  if (fitted_[j]) return normals_[j];
+  fitted_[j] = 1;
+  const std::vector<Eigen::Vector3f>& pts = tree_.points();
+  const int k = std::max(3, config_.normal_neighbours);
+  std::vector<uint32_t> idx(k);
+  std::vector<float> d2(k);
+  const float gate = static_cast<float>(16.0 * config_.target_voxel * config_.target_voxel);
+  const int n = tree_.knn(pts[j], k, idx.data(), d2.data(), gate);
+  if (n < 5) return normals_[j];
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int m = 0; m < n; ++m) mean += pts[idx[m]].cast<double>();
+  mean /= n;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int m = 0; m < n; ++m) {
+    const Eigen::Vector3d d = pts[idx[m]].cast<double>() - mean;
+    cov += d * d.transpose();
+  }
+  cov /= n;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  // The smallest eigenvalue is the plane's mean squared thickness.
+  if (eig.eigenvalues()(0) <= config_.max_plane_thickness * config_.max_plane_thickness)
+    normals_[j] = eig.eigenvectors().col(0).cast<float>();
+  return normals_[j];
+}
+
+ScanAlignment AlignmentTarget::align(const PointCloud& source, const SE3& initial) const {
   ScanAlignment out;
   out.T_target_source = initial;
+  const ScanAlignmentConfig& config = config_;
   const std::vector<Eigen::Vector3f> src = usablePoints(source, config.min_range, config.max_range, config.source_voxel);
-  PlaneMap map = buildPlaneMap(usablePoints(target, config.min_range, config.max_range, config.target_voxel), config);
-  if (src.size() < config.min_matches || map.tree.size() < config.min_matches) return out;
+  if (src.size() < config.min_matches || tree_.size() < config.min_matches) return out;
   SE3 T = initial;
   const int iterations = std::max(1, config.max_iterations);
   for (int it = 0; it < iterations; ++it) {
@@ -86,10 +81,10 @@ ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, con
       const Eigen::Vector3d q = R * p.cast<double>() + t;
       uint32_t j = 0;
       float d2 = 0;
-      if (map.tree.knn(q.cast<float>(), 1, &j, &d2, gate_sq) < 1) continue;
-      const Eigen::Vector3d n = map.normals[j].cast<double>();
+      if (tree_.knn(q.cast<float>(), 1, &j, &d2, gate_sq) < 1) continue;
+      const Eigen::Vector3d n = normal(j).cast<double>();
       if (n.isZero()) continue;
-      const double r = n.dot(q - map.tree.points()[j].cast<double>());
+      const double r = n.dot(q - tree_.points()[j].cast<double>());
       // Left perturbation T <- exp(xi) T: d r / d xi = [n^T, (q x n)^T].
       Eigen::Matrix<double, 6, 1> J;
       J << n, q.cross(n);
@@ -111,6 +106,11 @@ ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, con
   out.T_target_source = T;
   out.ok = true;
   return out;
+}
+
+ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, const SE3& initial,
+                         const ScanAlignmentConfig& config) {
+  return AlignmentTarget(target, config).align(source, initial);
 }
 
 }  // namespace riw::lidar_motion

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 namespace riw::lidar_motion {
 
@@ -26,6 +28,44 @@ std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<ui
   }
   return flags;
 }
+
+namespace {
+
+struct Extent {
+  Eigen::Vector3f lo, hi;
+  double diagonal = 0, height = 0;
+};
+
+Extent extentOf(const PointCloud& scan, const std::vector<uint32_t>& points) {
+  Extent e;
+  e.lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
+  e.hi = -e.lo;
+  for (uint32_t i : points) {
+    e.lo = e.lo.cwiseMin(scan.xyz[i]);
+    e.hi = e.hi.cwiseMax(scan.xyz[i]);
+  }
+  if (!points.empty()) e.diagonal = (e.hi - e.lo).head<2>().norm(), e.height = e.hi.z() - e.lo.z();
+  return e;
+}
+
+/// The seen-through share of a car-sized point set that is moving, else nullopt.
+std::optional<double> movingShare(const PointCloud& scan, const std::vector<uint32_t>& points,
+                                  const std::vector<Evidence>& evidence, const ScanMotionConfig& config) {
+  const Extent e = extentOf(scan, points);
+  const bool car_sized = e.diagonal >= config.min_extent && e.diagonal <= config.max_extent &&
+                         e.height >= config.min_height && e.height <= config.max_height;
+  if (!car_sized) return std::nullopt;
+  size_t flagged = 0, observed = 0;
+  for (uint32_t i : points) {
+    flagged += evidence[i] == Evidence::kSeenThrough;
+    observed += evidence[i] != Evidence::kUnknown;
+  }
+  const double share = observed ? static_cast<double>(flagged) / static_cast<double>(observed) : 0.0;
+  if (flagged < config.min_flagged_points || share < config.min_flagged_share) return std::nullopt;
+  return share;
+}
+
+}  // namespace
 
 ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
                                 const ScanMotionConfig& config) {
@@ -55,23 +95,37 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
   }
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
-    Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo;
-    size_t n_flagged = 0, n_observed = 0;
-    for (uint32_t i : cluster) {
-      lo = lo.cwiseMin(scan_t.xyz[i]);
-      hi = hi.cwiseMax(scan_t.xyz[i]);
-      n_flagged += evidence[i] == Evidence::kSeenThrough;
-      n_observed += evidence[i] != Evidence::kUnknown;
+    if (const auto share = movingShare(scan_t, cluster, evidence, config)) {
+      out.scores.push_back(static_cast<float>(*share));
+      out.clusters.push_back(std::move(cluster));
+      continue;
     }
-    const double diagonal = (hi - lo).head<2>().norm(), height = hi.z() - lo.z();
-    const bool car_sized = diagonal >= config.min_extent && diagonal <= config.max_extent &&
-                           height >= config.min_height && height <= config.max_height;
-    const double share = n_observed ? static_cast<double>(n_flagged) / static_cast<double>(n_observed) : 0.0;
-    if (!car_sized || n_flagged < config.min_flagged_points || share < config.min_flagged_share) continue;
-    for (uint32_t i : cluster) out.moving[i] = 1;
-    out.scores.push_back(static_cast<float>(share));
-    out.clusters.push_back(std::move(cluster));
+    if (extentOf(scan_t, cluster).diagonal <= config.max_extent) continue;
+    // Larger than a car: a car touching a guard rail, a hedge or a parked car. The seen-through
+    // points, clustered coarser, mark where a car left; each such patch with the cluster's
+    // points around it (its footprint padded) is judged as a car of its own.
+    std::vector<uint32_t> seen_through;
+    for (uint32_t i : cluster)
+      if (evidence[i] == Evidence::kSeenThrough) seen_through.push_back(i);
+    if (seen_through.size() < config.min_flagged_points) continue;
+    const slam::VoxelClusterer patches(scan_t.xyz, seen_through, config.patch_tolerance);
+    for (const std::vector<uint32_t>& patch : patches.allClusters(config.min_flagged_points)) {
+      const Extent e = extentOf(scan_t, patch);
+      const Eigen::Array2f lo = e.lo.head<2>().array() - static_cast<float>(config.patch_padding);
+      const Eigen::Array2f hi = e.hi.head<2>().array() + static_cast<float>(config.patch_padding);
+      std::vector<uint32_t> part;
+      for (uint32_t i : cluster) {
+        const Eigen::Array2f p = scan_t.xyz[i].head<2>().array();
+        if ((p >= lo).all() && (p <= hi).all()) part.push_back(i);
+      }
+      if (const auto share = movingShare(scan_t, part, evidence, config)) {
+        out.scores.push_back(static_cast<float>(*share));
+        out.clusters.push_back(std::move(part));
+      }
+    }
   }
+  for (const std::vector<uint32_t>& c : out.clusters)
+    for (uint32_t i : c) out.moving[i] = 1;
   return out;
 }
 

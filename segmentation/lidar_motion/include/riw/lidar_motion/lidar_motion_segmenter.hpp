@@ -16,14 +16,18 @@ namespace riw::lidar_motion {
 struct LidarMotionSegmenterConfig {
   ScanMotionConfig motion;
   ScanAlignmentConfig alignment;
-  bool refine_poses = true;    // ICP from the predicted pose (false: use it as given)
+  // ICP of a neighbour to scan t: kAuto only when the context brings no pose of it (the
+  // pipeline's constant-velocity prediction is within a few cm at 10 Hz, well inside the
+  // see-through margin, and ICP would triple the cost), kAlways from the given pose too.
+  enum class Refine { kNever, kAuto, kAlways };
+  Refine refine_poses = Refine::kAuto;
   int mask_point_radius = 3;   // px, disc drawn per projected point (HDL-64E rows are ~5 px apart)
   int mask_closing = 9;        // px, closing kernel that fills between the rows
   size_t min_mask_points = 10; // projected points a cluster needs for an image mask
 };
 
-/// Options: refine_poses=true|false, max_range=M, min_flagged_share=S, min_flagged_points=N,
-/// mask_point_radius=PX; other keys are ignored (compare passes options to every segmenter).
+/// Options: refine_poses=auto|always|never, max_range=M, min_flagged_share=S, min_flagged_points=N,
+/// min_height=M, min_cluster_points=N, see_through_margin=M, mask_point_radius=PX; other keys are ignored (compare passes options to every segmenter).
 /// Throws riw::Error for a bad value.
 LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& options);
 

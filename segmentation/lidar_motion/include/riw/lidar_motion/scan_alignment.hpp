@@ -6,8 +6,10 @@
 // Huber weights keep the moving cars, a few percent of the points, from pulling the estimate.
 #include <riw/core/point_cloud.hpp>
 #include <riw/core/se3.hpp>
+#include <riw/slam/lidar/kd_tree.hpp>
 
 #include <cstddef>
+#include <vector>
 
 namespace riw::lidar_motion {
 
@@ -34,7 +36,27 @@ struct ScanAlignment {
   double rms_residual = 0; // m, of those matches
 };
 
-/// Aligns `source` to `target` (both sensor frames) starting from `initial` (= T_target_source).
+/// A reference scan prepared for alignments to it: downsampled points in a k-d tree, their
+/// local planes fitted on first use (only the matched points ever need one).
+class AlignmentTarget {
+ public:
+  AlignmentTarget(const PointCloud& target, const ScanAlignmentConfig& config = {});
+  /// Aligns `source` (sensor frame) to the target starting from `initial` (= T_target_source).
+  /// Not thread-safe (the plane cache).
+  ScanAlignment align(const PointCloud& source, const SE3& initial) const;
+  size_t size() const { return tree_.size(); }
+
+ private:
+  /// Unit normal of reference point j, zero when its neighbourhood is not a plane.
+  const Eigen::Vector3f& normal(uint32_t j) const;
+
+  ScanAlignmentConfig config_;
+  slam::lidar::KdTree tree_;
+  mutable std::vector<Eigen::Vector3f> normals_;
+  mutable std::vector<uint8_t> fitted_;
+};
+
+/// AlignmentTarget(target, config).align(source, initial).
 ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, const SE3& initial,
                          const ScanAlignmentConfig& config = {});
 

@@ -24,9 +24,13 @@ struct ScanMotionConfig {
   double cluster_tolerance = 0.5;        // m (voxel connectivity)
   size_t min_cluster_points = 30;
   double min_extent = 1.0, max_extent = 7.5;  // m, footprint diagonal of a car-sized cluster
-  double min_height = 0.8, max_height = 3.5;  // m
+  double min_height = 0.5, max_height = 3.5;  // m (0.5: a car 30 m away behind a barrier shows its top half; kitti-mini 01 IoU 62.4 -> 65.9 %)
   double min_flagged_share = 0.3;        // seen through / (seen through + consistent) in a cluster
   size_t min_flagged_points = 10;
+  // A cluster larger than a car is split: its seen-through points clustered at patch_tolerance,
+  // each patch's footprint padded by patch_padding, judged as a car of its own.
+  double patch_tolerance = 1.0;          // m
+  double patch_padding = 0.5;            // m
   // A point is seen through when at least this many neighbours saw through it and they are at
   // least min_vote_share of those that saw it or through it. 1 and 0: any one neighbour (two
   // scans, online); autolabel asks more of a dozen neighbours, as the map's visibility check does.
