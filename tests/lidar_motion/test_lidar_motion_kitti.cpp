@@ -7,6 +7,7 @@
 #include <riw/lidar_motion/lidar_motion_segmenter.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
 #include <riw/segmentation/moving_point_iou.hpp>
+#include <riw/slam/pipeline/pipeline.hpp>
 
 #include <gtest/gtest.h>
 
@@ -82,14 +83,14 @@ MovingPointCounts scoreOnline(const std::string& name) {
 
 TEST(LidarMotionKitti, TheSegmenterEstimatesTheMotionItself) {
   RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/sequences/05", "kitti-mini/sequences/08");
-  // Measured: 01 65.9 % (FP 336), 05 55.1 % (FP 10), 08 7.4 % (FP 1122: its moving cars creep
+  // Measured: 01 68.4 % (FP 203), 05 55.1 % (FP 10), 08 7.8 % (FP 372: its moving cars creep
   // at 0.25-1 m/s, 2.5-10 cm between scans, far below the see-through margin). Limits: IoU at
   // 1/1.5 of those; 05 (no car moves in view) at most 100 false points.
   const MovingPointCounts c01 = scoreOnline("01"), c05 = scoreOnline("05"), c08 = scoreOnline("08");
-  EXPECT_GE(c01.iou(), 0.44);
+  EXPECT_GE(c01.iou(), 0.45);
   EXPECT_GE(c05.iou(), 0.36);
   EXPECT_LE(c05.false_positives, 100u);
-  EXPECT_GE(c08.iou(), 0.049);
+  EXPECT_GE(c08.iou(), 0.052);
 }
 
 TEST(LidarMotionKitti, AutolabelWithBothTimeDirections) {
@@ -114,6 +115,46 @@ TEST(LidarMotionKitti, AutolabelWithBothTimeDirections) {
     EXPECT_GE(c.iou(), name == "01" ? 0.48 : 0.42) << name;
     if (name == "05") EXPECT_LE(c.false_positives, 100u);
   }
+}
+
+TEST(LidarMotionKitti, InThePipelineItRemovesMovingPointsTheCameraDoesNotSee) {
+  // kitti-mini 01 (highway): the pipeline hands the segmenter scans t-1, t+1 and their
+  // predicted poses; the flagged points leave the keyframes' scans, moving cars included.
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01");
+  const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
+  slam::Pipeline pipeline(slam::PipelineConfig{}, seq.calibration(), seq.imageSize(),
+                          std::make_unique<LidarMotionSegmenter>());
+  FrameContent content;
+  content.image = true;
+  for (size_t i = 0; i < seq.size(); ++i) {
+    Frame f = seq.load(i, content);
+    slam::PipelineFrame pf;
+    pf.index = i;
+    pf.scan = std::move(f.scan);
+    pf.image = std::move(f.image);
+    pipeline.process(std::move(pf));
+  }
+  pipeline.finish();
+  size_t flagged = 0, removed_by_filter = 0, segmented = 0;
+  for (const slam::KeyframeReport& k : pipeline.keyframeReports()) {
+    flagged += k.dynamic.flag_removed;  // flagged and outside the masks: out of the camera's view
+    removed_by_filter += k.dynamic.removed();
+    segmented += k.segmented;
+    EXPECT_TRUE(k.warning.find("segmenter failed") == std::string::npos) << k.warning;
+  }
+  EXPECT_EQ(segmented, pipeline.keyframeReports().size());
+  std::printf("kitti-mini 01 pipeline: %zu points removed by the dynamic filter, %zu flagged outside the masks\n",
+              removed_by_filter, flagged);
+  // Measured: 1,936-1,983 points removed, 91-223 of them flagged outside the masks (the
+  // keyframes' timing varies run to run); limits at 1/1.5 and 1/3.
+  EXPECT_GT(flagged, 30u);
+  EXPECT_GT(removed_by_filter, 1290u);
+  // What was removed is mostly moving (the labels travel with the removed points).
+  const PointCloud& removed = pipeline.removedPointsWorld();
+  size_t moving = 0;
+  for (uint32_t l : removed.label) moving += isMovingClass(labelClass(l));
+  ASSERT_EQ(removed.label.size(), removed.size());
+  EXPECT_GT(moving, removed.size() / 2);
 }
 
 }  // namespace

@@ -210,6 +210,37 @@ TEST(DynamicFilterCluster, RemovesTheWholeHalfVisibleCarAndNothingNextToIt) {
   EXPECT_EQ(m.counts.cluster_removed, 0u);
 }
 
+TEST(DynamicFilterFlags, RemovesFlaggedPointsInAndOutOfTheImageAndRejectsAWrongCount) {
+  // A LiDAR segmenter flags the car's points itself: the flagged ones go wherever they are
+  // (outside the image too), and they seed the cluster step like masked points.
+  const Scene s = halfVisibleCarScene();
+  DynamicFilterConfig config;
+  const DynamicFilter filter(config, makeCalibration(), {kWidth, kHeight});
+  InstanceMasks flags;
+  flags.ids = cv::Mat::zeros(kHeight, kWidth, CV_16UC1);  // no image instance
+  flags.moving_points.assign(s.scan.size(), 0);
+  size_t flagged = 0, flagged_outside = 0;
+  for (size_t i = s.car_begin; i < s.car_end; i += 2) {  // every other car point
+    flags.moving_points[i] = 1;
+    ++flagged;
+    int u, v;
+    flagged_outside += !filter.projectToPixel(s.scan.xyz[i], u, v);
+  }
+  ASSERT_GT(flagged_outside, 0u);
+  EXPECT_TRUE(flags.hasMovingPoints());
+  EXPECT_FALSE(flags.empty());
+  const DynamicFilterResult r = filter.filter(s.scan, flags);
+  EXPECT_EQ(r.counts.flag_removed, flagged);
+  EXPECT_EQ(r.counts.mask_removed, 0u);
+  for (size_t i = s.car_begin; i < s.car_end; ++i) EXPECT_NE(r.removal[i], Removal::kKept) << "car point " << i;
+  for (size_t i = s.wall_begin; i < s.wall_end; ++i) EXPECT_EQ(r.removal[i], Removal::kKept) << "wall point " << i;
+  EXPECT_EQ(r.counts.removed(), s.car_end - s.car_begin);
+  EXPECT_EQ(r.removed.size(), r.counts.removed());
+  // Flags of another scan are an error, not a silent mismatch.
+  flags.moving_points.resize(s.scan.size() - 1);
+  EXPECT_THROW(filter.filter(s.scan, flags), Error);
+}
+
 TEST(DynamicFilterCluster, KeepsAClusterWhoseMaskedFractionIsSmall) {
   // A 12 m wall in the image with a small mask blob on it: the blob's points go, the wall stays.
   PointCloud scan;

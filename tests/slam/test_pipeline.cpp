@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <optional>
 #include <thread>
 
 #include "test_support.hpp"
@@ -175,6 +176,70 @@ fusion: {resolution: 0.3, moving: {enabled: false}}
   EXPECT_EQ(enumError("segmentation_policy: later\n"),
             "m.yaml:1: 'segmentation_policy' = 'later' is not one of: wait, async");
   EXPECT_EQ(enumError("visual:\n  alignment:\n    loss: cauchy\n").substr(0, 9), "m.yaml:3:");
+}
+
+/// Records what the pipeline gives a segmenter that asks for the neighbour scans.
+class ScanRecordingSegmenter final : public MotionSegmenter {
+ public:
+  struct Call {
+    size_t scan_points = 0, previous_points = 0, next_points = 0;
+    std::optional<SE3> T_t_tm1, T_t_t1;
+  };
+  explicit ScanRecordingSegmenter(std::vector<Call>* calls) : calls_(calls) {}
+  std::string name() const override { return "recording"; }
+  SegmenterNeeds needs() const override {
+    SegmenterNeeds n;
+    n.neighbour_scans = true;
+    return n;
+  }
+  InstanceMasks segment(const cv::Mat&, const cv::Mat&, const SegmentationContext& ctx) override {
+    Call c;
+    c.scan_points = ctx.scan ? ctx.scan->size() : 0;
+    c.previous_points = ctx.previous_scan ? ctx.previous_scan->size() : 0;
+    c.next_points = ctx.next_scan ? ctx.next_scan->size() : 0;
+    c.T_t_tm1 = ctx.T_t_tm1;
+    c.T_t_t1 = ctx.T_t_t1;
+    calls_->push_back(c);
+    return {};
+  }
+
+ private:
+  std::vector<Call>* calls_;  // written from the segmentation thread, read after finish()
+};
+
+TEST(Pipeline, GivesASegmenterThatAsksTheNeighbourScansAndTheirPoses) {
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/poses/01.txt");
+  std::vector<ScanRecordingSegmenter::Call> calls;
+  const RunResult r = runOn("01", std::make_unique<ScanRecordingSegmenter>(&calls));
+  ASSERT_EQ(calls.size(), r.keyframes.size());
+  ASSERT_GE(calls.size(), 3u);
+  const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
+  const std::vector<SE3> gt = groundTruth("01");
+  const SE3 Tr = seq.calibration().T_cam0_velo;
+  const auto velo = [&](size_t i) { return Tr.inverse() * gt.at(i) * Tr; };
+  for (size_t k = 0; k < calls.size(); ++k) {
+    const size_t t = r.keyframes[k].frame;
+    EXPECT_GT(calls[k].scan_points, 100000u);
+    if (t + 1 < seq.size()) EXPECT_GT(calls[k].next_points, 100000u) << "keyframe " << t;
+    if (t == 0) {
+      EXPECT_EQ(calls[k].previous_points, 0u);
+      continue;
+    }
+    EXPECT_GT(calls[k].previous_points, 100000u) << "keyframe " << t;
+    ASSERT_TRUE(calls[k].T_t_tm1) << "keyframe " << t;
+    // The pipeline's estimates at the keyframe's insertion: its visual tracking, before the LiDAR
+    // refinement (measured up to 19 cm off on 01's highway frames, 0.4-9 cm elsewhere: the
+    // segmenter refines them by ICP); constant velocity predicts the next frame. Limits 1.5x.
+    const SE3 truth_prev = velo(t).inverse() * velo(t - 1);
+    const double prev_error = (truth_prev.inverse() * *calls[k].T_t_tm1).translation().norm();
+    std::printf("keyframe %zu: T_t_tm1 off by %.3f m\n", t, prev_error);
+    EXPECT_LT(prev_error, 0.3) << "keyframe " << t;
+    if (t + 1 < seq.size()) {
+      ASSERT_TRUE(calls[k].T_t_t1) << "keyframe " << t;
+      const SE3 truth_next = velo(t).inverse() * velo(t + 1);
+      EXPECT_LT((truth_next.inverse() * *calls[k].T_t_t1).translation().norm(), 0.3) << "keyframe " << t;
+    }
+  }
 }
 
 }  // namespace

@@ -20,7 +20,7 @@ struct LidarMotionSegmenterConfig {
   // pipeline's constant-velocity prediction is within a few cm at 10 Hz, well inside the
   // see-through margin, and ICP would triple the cost), kAlways from the given pose too.
   enum class Refine { kNever, kAuto, kAlways };
-  Refine refine_poses = Refine::kAuto;
+  Refine refine_poses = Refine::kAlways;
   int mask_point_radius = 3;   // px, disc drawn per projected point (HDL-64E rows are ~5 px apart)
   int mask_closing = 9;        // px, closing kernel that fills between the rows
   size_t min_mask_points = 10; // projected points a cluster needs for an image mask

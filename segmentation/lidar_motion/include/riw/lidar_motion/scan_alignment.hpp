@@ -14,8 +14,8 @@
 namespace riw::lidar_motion {
 
 struct ScanAlignmentConfig {
-  double source_voxel = 0.8;         // m, downsampling of the aligned scan
-  double target_voxel = 0.4;         // m, downsampling of the reference scan
+  double source_voxel = 1.2;         // m, downsampling of the aligned scan
+  double target_voxel = 0.6;         // m, downsampling of the reference scan
   double max_range = 60.0;           // m; farther points are not used
   double min_range = 2.0;            // m; the ego car's own returns
   int normal_neighbours = 8;         // reference neighbours of a plane
@@ -23,7 +23,7 @@ struct ScanAlignmentConfig {
   double max_correspondence = 2.0;   // m, first iterations' gate ...
   double min_correspondence = 0.5;   // ... shrinking to this one
   double huber = 0.1;                // m
-  int max_iterations = 20;
+  int max_iterations = 10;
   double converged = 1e-4;           // |update| (m and rad) that ends the iterations
   size_t min_matches = 100;          // fewer: not ok, the initial pose is returned
 };
