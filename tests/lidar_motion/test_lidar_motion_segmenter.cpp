@@ -123,7 +123,8 @@ TEST(LidarMotionSegmenter, SaysWhatItNeedsAndRejectsAContextWithout) {
 TEST(LidarMotionSegmenter, ParsesItsOptions) {
   const LidarMotionSegmenterConfig c =
       lidarMotionConfigFromOptions({{"refine_poses", "always"}, {"max_range", "30"}, {"min_flagged_points", "4"},
-                                    {"model", "ignored.pt"}});
+                                    {"image_masks", "false"}, {"model", "ignored.pt"}});
+  EXPECT_FALSE(c.image_masks);
   EXPECT_EQ(c.refine_poses, LidarMotionSegmenterConfig::Refine::kAlways);
   EXPECT_DOUBLE_EQ(c.motion.max_range, 30.0);
   EXPECT_EQ(c.motion.min_flagged_points, 4u);

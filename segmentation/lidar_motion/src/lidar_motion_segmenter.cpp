@@ -75,6 +75,10 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
       c.motion.min_cluster_points = parseCount(key, value);
     } else if (key == "see_through_margin") {
       c.motion.see_through_margin = parseNumber(key, value);
+    } else if (key == "image_masks") {
+      if (value != "true" && value != "false")
+        throw Error("lidar-motion segmenter option 'image_masks': expected true or false, got '" + value + "'");
+      c.image_masks = value == "true";
     } else if (key == "mask_point_radius") {
       c.mask_point_radius = static_cast<int>(parseCount(key, value));
     }
@@ -114,7 +118,8 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
   }
   const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
   InstanceMasks masks;
-  if (ctx.calib && !image_t.empty()) masks = clusterMasks(scan, motion, *ctx.calib, image_t.size(), config_);
+  if (config_.image_masks && ctx.calib && !image_t.empty())
+    masks = clusterMasks(scan, motion, *ctx.calib, image_t.size(), config_);
   else if (!image_t.empty()) masks.ids = cv::Mat::zeros(image_t.size(), CV_16UC1);
   masks.moving_points = motion.moving;
   return masks;

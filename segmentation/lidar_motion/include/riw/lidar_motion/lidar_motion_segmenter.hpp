@@ -24,10 +24,12 @@ struct LidarMotionSegmenterConfig {
   int mask_point_radius = 3;   // px, disc drawn per projected point (HDL-64E rows are ~5 px apart)
   int mask_closing = 9;        // px, closing kernel that fills between the rows
   size_t min_mask_points = 10; // projected points a cluster needs for an image mask
+  bool image_masks = true;     // false: point flags only (the LiDAR's removal, no visual exclusion)
 };
 
 /// Options: refine_poses=auto|always|never, max_range=M, min_flagged_share=S, min_flagged_points=N,
-/// min_height=M, min_cluster_points=N, see_through_margin=M, mask_point_radius=PX; other keys are ignored (compare passes options to every segmenter).
+/// min_height=M, min_cluster_points=N, see_through_margin=M, mask_point_radius=PX,
+/// image_masks=true|false; other keys are ignored (compare passes options to every segmenter).
 /// Throws riw::Error for a bad value.
 LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& options);
 
