@@ -113,11 +113,14 @@ void registerUnionSegmenter(SegmenterRegistry& registry) {
           throw Error("union segmenter needs its members: --segmenter-option members=A,B (e.g. riwnet,lidar-motion)");
         double merge_overlap = 0.5;
         if (const auto it = options.find("merge_overlap"); it != options.end()) {
+          size_t used = 0;
           try {
-            merge_overlap = std::stod(it->second);
+            merge_overlap = std::stod(it->second, &used);
           } catch (const std::exception&) {
-            throw Error("union segmenter option 'merge_overlap': not a number: '" + it->second + "'");
+            used = 0;
           }
+          if (used == 0 || used != it->second.size() || !(merge_overlap >= 0 && merge_overlap <= 1))
+            throw Error("union segmenter option 'merge_overlap': expected a number in [0, 1], got '" + it->second + "'");
         }
         std::vector<UnionMember> members;
         for (const std::string& name : splitList(list->second)) {

@@ -101,6 +101,9 @@ TEST(UnionSegmenter, IsCreatedFromTheRegistryWithItsMembersOptions) {
   EXPECT_EQ(m.scores.size(), 1u);
   EXPECT_EQ(cv::countNonZero(m.ids), 36);
   EXPECT_NE(test::errorOf([&] { registry.create("union", {}); }).find("members=A,B"), std::string::npos);
+  EXPECT_NE(test::errorOf([&] { registry.create("union", {{"members", "none"}, {"merge_overlap", "0.5x"}}); })
+                .find("a number in [0, 1]"),
+            std::string::npos);
   EXPECT_NE(test::errorOf([&] { registry.create("union", {{"members", "none,union"}}); }).find("its own member"),
             std::string::npos);
   EXPECT_NE(test::errorOf([&] { registry.create("union", {{"members", "none,nope"}}); }).find("unknown segmenter 'nope'"),

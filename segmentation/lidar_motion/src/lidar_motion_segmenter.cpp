@@ -26,7 +26,8 @@ double parseNumber(const std::string& key, const std::string& value) {
 
 size_t parseCount(const std::string& key, const std::string& value) {
   const double v = parseNumber(key, value);
-  if (v < 0 || v != std::floor(v)) throw Error("lidar-motion segmenter option '" + key + "': not a count: '" + value + "'");
+  if (v < 0 || v != std::floor(v) || v > 1e12)
+    throw Error("lidar-motion segmenter option '" + key + "': not a count: '" + value + "'");
   return static_cast<size_t>(v);
 }
 
