@@ -183,7 +183,7 @@ TEST(CliCompareErrors, UnknownSegmenterIsAnErrorBeforeAnyRun) {
   const std::string o = tmp.path() + "/out";
   const auto r = runCli("compare --sequence " + tmp.path() + " --segmenters none,bogus --out " + o + " --no-progress");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("unknown segmenter 'bogus' (known: none, oracle"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("unknown segmenter 'bogus' (known: lidar-motion, none, oracle"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(o));
 }
 

@@ -142,7 +142,9 @@ TEST_F(SegmentCli, KittiPointMetricsOnRealFrames) {
   EXPECT_EQ(keys(j["subsets"]), (std::vector<std::string>{"kitti"}));
   const auto& k = j["subsets"]["kitti"];
   EXPECT_EQ(keys(k), (std::vector<std::string>{"point_precision", "point_recall", "instance_recall",
-                                               "false_instances_per_frame", "frames", "instances"}));
+                                               "false_instances_per_frame", "frames", "instances", "moving_iou",
+                                               "moving_true_positives", "moving_false_positives",
+                                               "moving_false_negatives"}));
   EXPECT_EQ(k["frames"].get<size_t>(), 10u);
   // 07: 2 moving cars, 20 instance-frames in image_2; those with >= 20 points are scored.
   EXPECT_GT(k["instances"].get<size_t>(), 0u);
