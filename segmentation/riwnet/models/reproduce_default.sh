@@ -6,13 +6,13 @@
 #   bash segmentation/riwnet/models/reproduce_default.sh WORK_DIR [STEPS]   # all stages
 #   RIW_STAGES="eval" bash ... WORK_DIR                                      # only some
 #
-# Stages (RIW_STAGES, space separated; default all): data train eval kitti jam.
+# Stages (RIW_STAGES, space separated; default all): data train eval kitti jam union.
 # Training resumes WORK_DIR/default.ckpt when it exists (Ctrl-C and rerun). Needs ./build.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../../.." && pwd)
 WORK=${1:?usage: reproduce_default.sh WORK_DIR [STEPS]}
 STEPS=${2:-$(sed -n 's/^ *steps: *\([0-9]*\).*/\1/p' "$ROOT/segmentation/riwnet/models/riwnet_default.yaml")}
-STAGES=${RIW_STAGES:-data train eval kitti jam}
+STAGES=${RIW_STAGES:-data train eval kitti jam union}
 CLI="$ROOT/build/apps/riwslam"
 CONFIG="$ROOT/segmentation/riwnet/models/riwnet_default.yaml"
 KITTI=${RIW_KITTI_MINI:-$ROOT/../shared/data/kitti-mini/sequences}
@@ -57,4 +57,20 @@ if has jam; then
     --lengths 10,20,50 --config "$WORK/deterministic.yaml" --segmenter-option "riwnet:model=$MODEL" \
     --no-progress --out "$WORK/jam_compare"
   cat "$WORK/jam_compare/compare.txt"
+fi
+
+if has union; then
+  # The model with the LiDAR motion segmenter (issue 13): real frames and the jam.
+  for seq in 01 05 07 08; do
+    "$CLI" segment-eval --segmenter union --segmenter-option members=riwnet,lidar-motion \
+      --segmenter-option "riwnet.model=$MODEL" --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_union_$seq.json"
+  done
+  "$CLI" compare --sequence "$KITTI/01" --segmenters none,riwnet,lidar-motion,union,oracle \
+    --segmenter-option "riwnet:model=$MODEL" --segmenter-option union:members=riwnet,lidar-motion \
+    --segmenter-option "union:riwnet.model=$MODEL" --no-progress --out "$WORK/cmp01_all"
+  printf 'deterministic_masks: true\n' > "$WORK/deterministic.yaml"
+  "$CLI" compare --sequence "$WORK/jam/sequences/00" --segmenters lidar-motion,union --image-variant image_2_fog \
+    --lengths 10,20,50 --config "$WORK/deterministic.yaml" --segmenter-option union:members=riwnet,lidar-motion \
+    --segmenter-option "union:riwnet.model=$MODEL" --no-progress --out "$WORK/jam_cmp_union"
+  cat "$WORK/cmp01_all/compare.txt" "$WORK/jam_cmp_union/compare.txt"
 fi
