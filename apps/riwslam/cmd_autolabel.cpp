@@ -31,6 +31,7 @@
 
 #include "commands.hpp"
 #include "mask_overlay.hpp"
+#include "segment_eval.hpp"  // readVelodynePoses
 
 namespace riw::app {
 
@@ -45,16 +46,8 @@ struct AutolabelOptions {
 
 /// T_world_velo of every frame: from --poses (camera 0, KITTI) or the LiDAR odometry.
 std::vector<SE3> sequencePoses(const AutolabelOptions& o, const KittiSequence& seq, const InterruptGuard& interrupt) {
-  const SE3 Tr = seq.calibration().T_cam0_velo;
+  if (!o.poses.empty()) return readVelodynePoses(o.poses, seq);
   std::vector<SE3> poses;
-  if (!o.poses.empty()) {
-    const std::vector<SE3> cam0 = kitti::readPoses(o.poses);
-    if (cam0.size() != seq.size())
-      throwFileError(o.poses, 0, std::to_string(cam0.size()) + " poses for the " + std::to_string(seq.size()) +
-                                     " scans of " + seq.directory());
-    for (const SE3& T : cam0) poses.push_back(Tr.inverse() * T * Tr);
-    return poses;
-  }
   slam::lidar::LidarOdometry odometry;
   Progress bar("autolabel: poses " + seq.name(), seq.size(), o.progress);
   FrameContent scan_only;

@@ -108,16 +108,8 @@ int runKittiEval(const SegmentEvalOptions& o) {
   if (!seq.hasLabels())
     throwFileError(seq.directory() + "/labels", 0, "no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)");
   if (!seq.hasImages()) throwFileError(seq.directory() + "/image_2", 0, "no images (--kitti needs image_2/NNNNNN.png)");
-  std::vector<SE3> poses_velo;
-  if (!o.poses.empty()) {
-    // KITTI poses (camera 0) of every frame of the sequence, for the segmenters that use scans.
-    const std::vector<SE3> cam0 = kitti::readPoses(o.poses);
-    if (cam0.size() != seq.size())
-      throwFileError(o.poses, 0, std::to_string(cam0.size()) + " poses for the " + std::to_string(seq.size()) +
-                                     " frames of " + seq.directory());
-    const SE3 Tr = seq.calibration().T_cam0_velo;
-    for (const SE3& T : cam0) poses_velo.push_back(Tr.inverse() * T * Tr);
-  }
+  // For the segmenters that use the neighbour scans.
+  const std::vector<SE3> poses_velo = o.poses.empty() ? std::vector<SE3>{} : readVelodynePoses(o.poses, seq);
   auto segmenter = makeScoredSegmenter(o);
   const PointMetricConfig config;
   const KittiScores scores = scoreOnKittiLabels(*segmenter, seq, true, config, poses_velo);

@@ -2,7 +2,9 @@
 
 #include <riw/core/error.hpp>
 #include <riw/core/progress.hpp>
+#include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/segmentation_dataset.hpp>
+#include <riw/slam/map/map_exporter.hpp>  // kittiVelodyneWorldPose
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -83,20 +85,28 @@ std::pair<cv::Mat, cv::Mat> SequencePairReader::pair(size_t t) {
   return {image_t, image_t1};
 }
 
-std::vector<uint8_t> predictedMovingPoints(const InstanceMasks& masks, const PointCloud& scan,
-                                           const KittiCalibration& calib, cv::Size image_size) {
-  if (!masks.moving_points.empty()) return masks.moving_points;
+std::vector<uint8_t> predictedMovingPoints(const cv::Mat& ids, const std::vector<uint8_t>& flags,
+                                           const PointCloud& scan, const KittiCalibration& calib) {
+  if (!flags.empty()) return flags;
   std::vector<uint8_t> moving(scan.size(), 0);
-  if (masks.ids.empty()) return moving;
   for (size_t i = 0; i < scan.size(); ++i) {
     if (!scan.xyz[i].allFinite()) continue;
     const auto uv = calib.projectVelodyne(2, scan.xyz[i].cast<double>());
     if (!uv) continue;
     const int u = static_cast<int>(std::lround((*uv)(0))), v = static_cast<int>(std::lround((*uv)(1)));
-    if (u >= 0 && v >= 0 && u < image_size.width && v < image_size.height && masks.ids.at<uint16_t>(v, u) > 0)
-      moving[i] = 1;
+    if (u >= 0 && v >= 0 && u < ids.cols && v < ids.rows && ids.at<uint16_t>(v, u) > 0) moving[i] = 1;
   }
   return moving;
+}
+
+std::vector<SE3> readVelodynePoses(const std::string& path, const KittiSequence& sequence) {
+  const std::vector<SE3> cam0 = kitti::readPoses(path);
+  if (cam0.size() != sequence.size())
+    throwFileError(path, 0, std::to_string(cam0.size()) + " poses for the " + std::to_string(sequence.size()) +
+                                " frames of " + sequence.directory());
+  std::vector<SE3> velo;
+  for (const SE3& T : cam0) velo.push_back(slam::kittiVelodyneWorldPose(T, sequence.calibration().T_cam0_velo));
+  return velo;
 }
 
 KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress,
@@ -141,10 +151,8 @@ KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& 
       throw Error(segmenter.name() + " segmenter: flagged " + std::to_string(masks.moving_points.size()) +
                   " points of the " + std::to_string(current.scan.size()) + " of " + sequence.velodynePath(t));
     total.image += countPointMetrics(ids, projectLabels(current.scan, sequence.calibration(), image_t.size()), config);
-    InstanceMasks scored = masks;
-    scored.ids = ids;
     total.points += countMovingPoints(current.scan.label,
-                                      predictedMovingPoints(scored, current.scan, sequence.calibration(), image_t.size()));
+                                      predictedMovingPoints(ids, masks.moving_points, current.scan, sequence.calibration()));
     bar.tick();
   }
   bar.done();

@@ -41,10 +41,14 @@ struct KittiScores {
   MovingPointCounts points;  // SemanticKITTI-MOS: the segmenter's moving points of the whole scan
 };
 
-/// Per-point moving predictions of a segmenter's output for `scan`: its moving_points when it
-/// gives them, else the points projecting into a mask (image_2; points outside are static).
-std::vector<uint8_t> predictedMovingPoints(const InstanceMasks& masks, const PointCloud& scan,
-                                           const KittiCalibration& calib, cv::Size image_size);
+/// Per-point moving predictions of a segmenter's output for `scan`: its per-point flags when it
+/// gives them, else the points projecting into a mask of `ids` (image_2; points outside static).
+std::vector<uint8_t> predictedMovingPoints(const cv::Mat& ids, const std::vector<uint8_t>& flags,
+                                           const PointCloud& scan, const KittiCalibration& calib);
+
+/// T_world_velo of every frame from KITTI poses (camera 0) at `path`; throws riw::Error naming
+/// the file when it does not hold one pose per frame of `sequence`.
+std::vector<SE3> readVelodynePoses(const std::string& path, const KittiSequence& sequence);
 
 /// Runs `segmenter` on every frame of a labelled KITTI sequence (image_2, pair t+1 or t-1 for the
 /// last) and adds up countPointMetrics against the labels projected into image_2, and the

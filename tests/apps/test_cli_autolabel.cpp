@@ -92,7 +92,7 @@ TEST_F(CliAutolabel, BadInputIsOneLineNamingTheFile) {
   auto r = runCli("autolabel --sequence " + sequence() + " --poses " + dir.file("short/00.txt") + " --out " +
                   dir.file("o1") + " --no-progress");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(r.err, "error: " + dir.file("short/00.txt") + ": 5 poses for the 30 scans of " + sequence() + "\n");
+  EXPECT_EQ(r.err, "error: " + dir.file("short/00.txt") + ": 5 poses for the 30 frames of " + sequence() + "\n");
   // A sequence without scans.
   fs::create_directories(dir.file("noscans"));
   fs::copy_file(sequence() + "/calib.txt", dir.file("noscans/calib.txt"));

@@ -49,6 +49,16 @@ const Frames* frames() {
   return f.get();
 }
 
+/// Frame 4 with its neighbour scans and the calibration, without poses.
+SegmentationContext neighbourContext(const Frames& f) {
+  SegmentationContext ctx;
+  ctx.scan = &f.scan;
+  ctx.previous_scan = &f.previous;
+  ctx.next_scan = &f.next;
+  ctx.calib = &f.calib;
+  return ctx;
+}
+
 void BM_LidarMotion_Keyframe(benchmark::State& state) {
   const Frames* f = frames();
   if (!f) {
@@ -70,11 +80,7 @@ void BM_LidarMotionSegmenter_Keyframe(benchmark::State& state) {
     return;
   }
   // What the pipeline gives: the previous frame's motion as the prediction of both.
-  SegmentationContext ctx;
-  ctx.scan = &f->scan;
-  ctx.previous_scan = &f->previous;
-  ctx.next_scan = &f->next;
-  ctx.calib = &f->calib;
+  SegmentationContext ctx = neighbourContext(*f);
   ctx.T_t_tm1 = f->T_prev_t.inverse();
   ctx.T_t_t1 = f->T_prev_t;
   lidar_motion::LidarMotionSegmenter segmenter;
@@ -97,11 +103,7 @@ void BM_LidarMotionSegmenter_KeyframeWithoutPoses(benchmark::State& state) {
     state.SkipWithError("no ../shared/data");
     return;
   }
-  SegmentationContext ctx;
-  ctx.scan = &f->scan;
-  ctx.previous_scan = &f->previous;
-  ctx.next_scan = &f->next;
-  ctx.calib = &f->calib;
+  const SegmentationContext ctx = neighbourContext(*f);
   lidar_motion::LidarMotionSegmenter segmenter;
   segmenter.segment(f->image, f->image, ctx);
   size_t instances = 0;

@@ -308,6 +308,15 @@ struct Pipeline::Impl {
 
   bool segmenterNeedsScans() const { return segmenter && segmenter->needs().neighbour_scans; }
 
+  /// The next keyframe's previous scan. A frame that stayed a frame hands its scan over; a new
+  /// keyframe's scan went into `pending` and will be marked dynamic there, so it is copied.
+  void keepAsLastScan(size_t frame, PointCloud&& scan) {
+    if (!scan.empty()) last_scan = std::make_shared<const PointCloud>(std::move(scan));
+    else if (!pending.empty() && pending.back().frame == frame) last_scan = std::make_shared<const PointCloud>(*pending.back().scan);
+    else last_scan.reset();
+    last_scan_frame = frame;
+  }
+
   /// `next_scan`: frame t+1's scan when the segmenter needs it (null at the end of the sequence).
   void submit(PendingKeyframe& p, const cv::Mat& next_image, const PointCloud* next_scan = nullptr) {
     if (!segmenter) return;
@@ -466,13 +475,10 @@ Pipeline::~Pipeline() = default;
 void Pipeline::process(PipelineFrame frame) {
   if (impl_->finished) throw Error("Pipeline::process after finish()");
   Stopwatch total;
-  std::shared_ptr<const PointCloud> scan_copy;  // the next keyframe's previous scan
-  if (impl_->segmenterNeedsScans()) scan_copy = std::make_shared<const PointCloud>(frame.scan);
   const size_t index = frame.index;
   if (impl_->config.mode == PipelineMode::kLidar) impl_->processLidar(frame);
   else impl_->processVisual(frame);
-  impl_->last_scan = std::move(scan_copy);
-  impl_->last_scan_frame = index;
+  if (impl_->segmenterNeedsScans()) impl_->keepAsLastScan(index, std::move(frame.scan));
   impl_->timings.add("frame_total", total.elapsedMs());
 }
 
