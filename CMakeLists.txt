@@ -12,6 +12,11 @@ endif()
 
 option(RIW_BUILD_TESTS "Build the unit tests" ON)
 option(RIW_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# Unity builds of the libraries and the CLI: LibTorch's 570 MB precompiled header and the
+# header-only CLI11/json/spdlog are parsed once per batch instead of once per file, which takes
+# the CLI's build from 7 min 22 s to 2 min 51 s on 2 cores (README "Build"). Tests stay one
+# translation unit per file. OFF for quicker rebuilds of a single source file.
+option(RIW_UNITY_BUILD "Unity builds of the libraries and the CLI" ON)
 set(RIW_WITH_TORCH AUTO CACHE STRING "Build riw::riwnet with LibTorch: AUTO, ON or OFF")
 # The CI's sanitizer job (.ci/sanitize): AddressSanitizer + UndefinedBehaviorSanitizer on every
 # target, only the fast unit tests; with RIW_BUILD_FUZZERS (clang) a libFuzzer target per parser.

@@ -1,5 +1,6 @@
 file(GLOB RIW_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/riwslam/*.cpp)
 add_executable(riwslam ${RIW_APP_SOURCES})
+set_target_properties(riwslam PROPERTIES UNITY_BUILD ${RIW_UNITY_BUILD})
 target_link_libraries(riwslam PRIVATE riw::core riw::datasets riw::segmentation riw::slam riw::lidar_motion CLI11::CLI11)
 if(RIW_HAVE_TORCH)
   target_link_libraries(riwslam PRIVATE riw::riwnet)

@@ -8,7 +8,7 @@ function(riw_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(riw_${name} ${ARG_SOURCES})
   add_library(riw::${name} ALIAS riw_${name})
-  set_target_properties(riw_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME riw_${name})
+  set_target_properties(riw_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME riw_${name} UNITY_BUILD ${RIW_UNITY_BUILD})
   target_include_directories(riw_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

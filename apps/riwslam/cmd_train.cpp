@@ -30,7 +30,7 @@ namespace {
 
 struct TrainArgs {
   std::vector<std::string> data;
-  std::string config, out, checkpoint, subset = "all", resume, backbone_weights;
+  std::string config, out, checkpoint, subset = "all", resume, backbone_weights, init;
   int64_t steps = 0;
   uint64_t seed = 1;
   int threads = 0;
@@ -124,6 +124,7 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
     }
     if (cli.count("--seed") && a.seed != trainer->seed()) throw Error(a.resume + ": was started with another --seed");
     if (!a.backbone_weights.empty()) throw Error("train: --backbone-weights only starts a run; it cannot join --resume");
+    if (!a.init.empty()) throw Error("train: --init only starts a run; it cannot join --resume");
     if (a.export_only) {
       // A look at a run in progress: the weights as they stand, the checkpoint left as it is.
       trainer->saveModel(a.out);
@@ -138,6 +139,11 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
     auto [net, train] = readTrainingConfig(a.config);
     if (cli.count("--steps")) train.steps = a.steps;
     trainer = std::make_unique<riwnet::Trainer>(net, train, std::move(data), a.seed);
+    if (!a.init.empty() && !a.backbone_weights.empty()) throw Error("train: --init and --backbone-weights both give initial weights: pass one");
+    if (!a.init.empty()) {
+      trainer->loadInitialWeights(a.init);
+      spdlog::info("train: every weight from {}", a.init);
+    }
     if (!a.backbone_weights.empty())
       spdlog::info("train: backbone from {} ({} tensors)", a.backbone_weights, trainer->loadBackboneWeights(a.backbone_weights));
   }
@@ -179,6 +185,7 @@ Command addTrainCommand(CLI::App& root) {
   cli->add_option("--checkpoint", args->checkpoint, "Checkpoint path (default: OUT.ckpt)");
   cli->add_option("--seed", args->seed, "Seed of initial weights, sample order and augmentation")->capture_default_str();
   cli->add_option("--backbone-weights", args->backbone_weights, "torchvision ResNet state dict (Python torch.save) to start the backbone from");
+  cli->add_option("--init", args->init, "Model file to start every weight from (fine-tuning with a new schedule; same architecture)");
   cli->add_option("--threads", args->threads, "LibTorch threads (0 = every core)")->capture_default_str();
   cli->add_flag("--quiet", args->quiet, "No progress lines");
   cli->add_flag("--export-only", args->export_only, "With --resume: write --out from the checkpoint's weights as they stand and stop (the run is not continued)");

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "vkitti2_paths.hpp"
+
 namespace fs = std::filesystem;
 
 namespace riw::vkitti2 {
@@ -20,12 +22,6 @@ bool isDir(const std::string& p) {
 bool isFile(const std::string& p) {
   std::error_code ec;
   return fs::is_regular_file(p, ec);
-}
-
-std::string indexed(const std::string& dir, const char* prefix, size_t frame, const char* ext) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%s%05zu%s", prefix, frame, ext);
-  return dir + "/" + buf;
 }
 
 /// In a split download (vkitti_2.0.3_rgb/SceneXX/var, vkitti_2.0.3_textgt/SceneXX/var, ...) the
@@ -131,8 +127,8 @@ Scene Scene::open(const std::string& variation_dir_in, const SceneOptions& optio
   return s;
 }
 
-std::string Scene::rgbPath(size_t frame) const { return indexed(layout_.rgb_dir, "rgb_", frame, ".jpg"); }
-std::string Scene::instancePath(size_t frame) const { return indexed(layout_.instance_dir, "instancegt_", frame, ".png"); }
+std::string Scene::rgbPath(size_t frame) const { return indexedPath(layout_.rgb_dir, "rgb_", frame, ".jpg"); }
+std::string Scene::instancePath(size_t frame) const { return indexedPath(layout_.instance_dir, "instancegt_", frame, ".png"); }
 
 PinholeCamera Scene::intrinsics(size_t frame) const {
   const Intrinsics& k = intrinsics_.at(frame);

@@ -9,15 +9,11 @@
 #include <cstdio>
 #include <set>
 
+#include "vkitti2_paths.hpp"
+
 namespace riw::vkitti2 {
 
 namespace {
-
-std::string indexed(const std::string& dir, const char* prefix, size_t frame, const char* ext) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%s%05zu%s", prefix, frame, ext);
-  return dir + "/" + buf;
-}
 
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
@@ -62,8 +58,8 @@ Writer::Writer(std::string variation_dir, MotionConfig motion, int jpeg_quality)
 
 void Writer::addFrame(const WriterFrame& f) {
   const size_t index = size();
-  const std::string rgb_path = indexed(dir_ + "/frames/rgb/Camera_0", "rgb_", index, ".jpg");
-  const std::string ids_path = indexed(dir_ + "/frames/instanceSegmentation/Camera_0", "instancegt_", index, ".png");
+  const std::string rgb_path = indexedPath(dir_ + "/frames/rgb/Camera_0", "rgb_", index, ".jpg");
+  const std::string ids_path = indexedPath(dir_ + "/frames/instanceSegmentation/Camera_0", "instancegt_", index, ".png");
   if (f.rgb.empty() || f.rgb.type() != CV_8UC3) throwFileError(rgb_path, 0, "rgb must be a non-empty CV_8UC3 image");
   if (f.instance_ids.size() != f.rgb.size())
     throwFileError(ids_path, 0, "instance ids must have the rgb image's size");

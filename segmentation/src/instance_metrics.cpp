@@ -6,12 +6,12 @@
 #include <limits>
 #include <map>
 #include <string>
+
+#include "mat_text.hpp"
 #include <unordered_map>
 
 namespace riw {
 namespace {
-
-std::string sizeText(const cv::Mat& m) { return std::to_string(m.cols) + "x" + std::to_string(m.rows); }
 
 void checkIdImage(const cv::Mat& m, const char* which) {
   if (m.empty()) throw Error(std::string("instanceIou: ") + which + " id image is empty");

@@ -5,11 +5,11 @@
 
 #include <string>
 
+#include "mat_text.hpp"
+
 namespace riw {
 
 namespace {
-
-std::string sizeText(const cv::Mat& m) { return std::to_string(m.cols) + "x" + std::to_string(m.rows); }
 
 /// The segmenter's ids, checked against the truth (a mismatch is the segmenter's bug, not data).
 cv::Mat predictedIds(const MotionSegmenter& segmenter, const InstanceMasks& masks, const cv::Mat& truth) {

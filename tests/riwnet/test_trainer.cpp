@@ -149,6 +149,31 @@ TEST(Trainer, RefusesOtherDataAndFilesThatAreNoCheckpoint) {
               HasSubstr("not a RiWNet checkpoint"));
 }
 
+TEST(Trainer, FineTuningStartsFromEveryWeightOfAModelFile) {
+  torch::set_num_threads(1);
+  riw::test::TempDir dir;
+  writeBoxSequence(dir.path());
+  Trainer trained(test::tinyConfig(), quickTraining(3), boxData(dir.path()), 1);
+  for (int i = 0; i < 3; ++i) trained.trainStep();
+  saveModel(*trained.model(), dir.file("trained.pt"));
+  // Another seed initialises other weights; --init replaces every one of them.
+  Trainer tuned(test::tinyConfig(), quickTraining(2), boxData(dir.path()), 7);
+  tuned.loadInitialWeights(dir.file("trained.pt"));
+  const auto a = namedTensors(*trained.model()), b = namedTensors(*tuned.model());
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i].second, b[i].second)) << a[i].first;
+  // Only before the first step, and only a model of the same architecture.
+  tuned.trainStep();
+  EXPECT_THAT(test::errorOf([&] { tuned.loadInitialWeights(dir.file("trained.pt")); }),
+              HasSubstr(dir.file("trained.pt") + ": initial weights can only start a run"));
+  RiWNetConfig wider = test::tinyConfig();
+  wider.neck.channels *= 2;
+  Trainer other(wider, quickTraining(1), boxData(dir.path()), 1);
+  const std::string error = test::errorOf([&] { other.loadInitialWeights(dir.file("trained.pt")); });
+  EXPECT_THAT(error, HasSubstr(dir.file("trained.pt") + ": tensor '"));
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+}
+
 TEST(TrainCli, TrainsResumesAndWritesALoadableModel) {
   riw::test::TempDir dir;
   writeBoxSequence(dir.path());
@@ -188,6 +213,19 @@ TEST(TrainCli, TrainsResumesAndWritesALoadableModel) {
   r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("tiny.yaml") + " --out " + dir.file("x.pt") + " --export-only");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT((r.out + r.err), HasSubstr("--export-only needs --resume"));
+  // --init starts a new run from the model's weights (2 more steps of a new schedule); it
+  // cannot join a run or come with --backbone-weights.
+  r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("tiny.yaml") + " --init " + out + " --out " +
+                        dir.file("tuned.pt") + " --steps 2");
+  ASSERT_EQ(r.exit_code, 0) << (r.out + r.err);
+  EXPECT_THAT((r.out + r.err), HasSubstr("every weight from " + out));
+  r = riw::test::runCli("train --data " + dir.path() + " --resume " + out + ".ckpt --init " + out + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT((r.out + r.err), HasSubstr("--init only starts a run"));
+  r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("tiny.yaml") + " --init " + out +
+                        " --backbone-weights " + out + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT((r.out + r.err), HasSubstr("--init and --backbone-weights"));
   // Unknown keys in the train section name the file and line.
   std::ofstream(dir.file("bad.yaml")) << "train:\n  lr: 0.01\n  momentun: 0.9\n";
   r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("bad.yaml") + " --out " + out);

@@ -97,6 +97,11 @@ size_t Trainer::loadBackboneWeights(const std::string& path) {
   return r.loaded.size();
 }
 
+void Trainer::loadInitialWeights(const std::string& model_path) {
+  if (step_ != 0) throw Error(model_path + ": initial weights can only start a run, not join one at step " + std::to_string(step_));
+  loadWeights(*model_, model_path);
+}
+
 std::vector<TrainingExample> Trainer::loadBatch(int64_t step) const {
   const RiWNetConfig& net = model_->config();
   const int w = static_cast<int>(net.input.width), h = static_cast<int>(net.input.height);

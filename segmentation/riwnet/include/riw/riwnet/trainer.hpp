@@ -46,6 +46,10 @@ class Trainer {
   /// Starts the backbone from a torchvision ResNet state dict (Python torch.save); returns the
   /// number of tensors loaded. Only before the first step.
   size_t loadBackboneWeights(const std::string& path);
+  /// Starts the whole network from a model file (fine-tuning: a new schedule on new or more
+  /// data from trained weights). The file's architecture must be this run's; the first
+  /// mismatching tensor fails with one line naming the file. Only before the first step.
+  void loadInitialWeights(const std::string& model_path);
 
   /// One optimiser step on the next batch.
   StepReport trainStep();
