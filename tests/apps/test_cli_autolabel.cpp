@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -77,6 +78,23 @@ TEST_F(CliAutolabel, TheOnlineSegmenterIsScoredOnTheSameSequence) {
   const nlohmann::json k = nlohmann::json::parse(r.out)["subsets"]["kitti"];
   EXPECT_GT(k["moving_iou"].get<double>(), 40.0) << r.out;
   EXPECT_GT(k["moving_true_positives"].get<size_t>(), 0u);
+}
+
+TEST(CliAutolabelKitti, CreepingCarsOfKittiMini08AreFoundByTheirShift) {
+  // kitti-mini 08 at poses from the LiDAR odometry: its cars creep (0.6 m/s) or stand (the
+  // largest "moving" car, 43 % of the moving points, stays within 3 cm over the 10 frames), and
+  // scans a frame apart hardly see through them. The cluster-shift test took the labels' IoU
+  // from 7.4 to 23.6 % (01 72.0, 05 62.9, 07 16.0 unchanged); the limit is 1/1.5 of it.
+  RIW_REQUIRE_DATA("kitti-mini/sequences/08");
+  TempDir tmp;
+  const std::string seq = test::sharedData("kitti-mini/sequences/08");
+  auto r = runCli("autolabel --sequence " + seq + " --out " + tmp.path() + "/al --no-progress");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = runCli("segment-eval --labels " + tmp.path() + "/al --kitti " + seq + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json k = nlohmann::json::parse(r.out)["subsets"]["kitti"];
+  std::printf("kitti-mini 08 autolabel: moving-point IoU %.1f %%\n", k["moving_iou"].get<double>());
+  EXPECT_GE(k["moving_iou"].get<double>(), 15.7) << r.out;
 }
 
 TEST_F(CliAutolabel, BadInputIsOneLineNamingTheFile) {

@@ -9,6 +9,7 @@ ScanMotionConfig AutolabelConfig::votingMotionConfig() {
   ScanMotionConfig c;
   c.min_see_through_votes = 2;
   c.min_vote_share = 0.3;
+  c.shift_test = true;
   return c;
 }
 
@@ -32,7 +33,8 @@ ScanMotion labelFrame(size_t t, size_t frames, const std::function<const PointCl
   if (t >= frames) throw Error("autolabel: frame " + std::to_string(t) + " of " + std::to_string(frames));
   std::vector<NeighbourScan> neighbours;
   for (size_t k : framesUsedBy(t, frames, config))
-    if (k != t) neighbours.push_back({&scan(k), poses_velo[k].inverse() * poses_velo[t]});
+    if (k != t)
+      neighbours.push_back({&scan(k), poses_velo[k].inverse() * poses_velo[t], static_cast<double>(k) - static_cast<double>(t)});
   return detectMovingClusters(scan(t), neighbours, config.motion);
 }
 

@@ -107,7 +107,7 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
   if (ctx.next_scan) {
     const SE3 T_t_t1 = neighbourPose(*ctx.next_scan, scan, target, ctx.T_t_t1, predicted, config_);
     last_T_t_t1_ = T_t_t1;
-    neighbours.push_back({ctx.next_scan, T_t_t1.inverse()});
+    neighbours.push_back({ctx.next_scan, T_t_t1.inverse(), 1.0});
   }
   if (ctx.previous_scan) {
     // Without a next scan the last motion is still the best guess for t-1 -> t.
@@ -115,7 +115,7 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     if (predicted) previous_guess = predicted->inverse();
     const SE3 T_t_tm1 = neighbourPose(*ctx.previous_scan, scan, target, ctx.T_t_tm1, previous_guess, config_);
     if (!ctx.next_scan) last_T_t_t1_ = T_t_tm1.inverse();
-    neighbours.push_back({ctx.previous_scan, T_t_tm1.inverse()});
+    neighbours.push_back({ctx.previous_scan, T_t_tm1.inverse(), -1.0});
   }
   const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
   InstanceMasks masks;

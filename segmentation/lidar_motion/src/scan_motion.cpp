@@ -48,13 +48,15 @@ Extent extentOf(const PointCloud& scan, const std::vector<uint32_t>& points) {
   return e;
 }
 
+bool carSized(const Extent& e, const ScanMotionConfig& config) {
+  return e.diagonal >= config.min_extent && e.diagonal <= config.max_extent && e.height >= config.min_height &&
+         e.height <= config.max_height;
+}
+
 /// The seen-through share of a car-sized point set that is moving, else nullopt.
 std::optional<double> movingShare(const PointCloud& scan, const std::vector<uint32_t>& points,
                                   const std::vector<Evidence>& evidence, const ScanMotionConfig& config) {
-  const Extent e = extentOf(scan, points);
-  const bool car_sized = e.diagonal >= config.min_extent && e.diagonal <= config.max_extent &&
-                         e.height >= config.min_height && e.height <= config.max_height;
-  if (!car_sized) return std::nullopt;
+  if (!carSized(extentOf(scan, points), config)) return std::nullopt;
   size_t flagged = 0, observed = 0;
   for (uint32_t i : points) {
     flagged += evidence[i] == Evidence::kSeenThrough;
@@ -63,6 +65,43 @@ std::optional<double> movingShare(const PointCloud& scan, const std::vector<uint
   const double share = observed ? static_cast<double>(flagged) / static_cast<double>(observed) : 0.0;
   if (flagged < config.min_flagged_points || share < config.min_flagged_share) return std::nullopt;
   return share;
+}
+
+/// The neighbours with a time offset, nearest in time first, each with its column index.
+struct ShiftNeighbours {
+  std::vector<const NeighbourScan*> scans;
+  std::vector<ColumnIndex> indices;
+
+  ShiftNeighbours(const std::vector<NeighbourScan>& neighbours, bool enabled) {
+    if (!enabled) return;
+    for (const NeighbourScan& n : neighbours)
+      if (n.scan && !n.scan->empty() && n.dt != 0) scans.push_back(&n);
+    std::stable_sort(scans.begin(), scans.end(),
+                     [](const NeighbourScan* a, const NeighbourScan* b) { return std::abs(a->dt) < std::abs(b->dt); });
+    indices.reserve(scans.size());
+    for (const NeighbourScan* n : scans) indices.emplace_back(*n->scan);
+  }
+};
+
+/// Whether a cluster shifts at one velocity against the neighbours: each fit starts from the
+/// velocity of the nearer ones, so a creeping car is followed out to the far neighbours.
+bool shiftsAtOneVelocity(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const ShiftNeighbours& n,
+                         const ClusterShiftConfig& config) {
+  if (cluster.size() < config.min_cluster_points) return false;
+  std::vector<std::pair<double, Eigen::Vector2f>> shifts;
+  double tt = 0;
+  Eigen::Vector2f td = Eigen::Vector2f::Zero();
+  for (size_t k = 0; k < n.scans.size(); ++k) {
+    const double dt = n.scans[k]->dt;
+    const Eigen::Vector2f initial = tt > 0 ? Eigen::Vector2f(td / static_cast<float>(tt) * static_cast<float>(dt))
+                                           : Eigen::Vector2f::Zero();
+    const ShiftFit fit = fitClusterShift(scan_t, cluster, *n.scans[k]->scan, n.indices[k], n.scans[k]->T_other_t, initial, config);
+    if (!fit.converged) continue;
+    shifts.emplace_back(dt, fit.shift);
+    tt += dt * dt, td += static_cast<float>(dt) * fit.shift;
+  }
+  const auto v = agreedVelocity(shifts, config);
+  return v && shiftObservability(scan_t, cluster, v->normalized(), config.max_cluster_points) >= config.min_observability;
 }
 
 }  // namespace
@@ -93,6 +132,7 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
     else if (votes > 0)
       evidence[i] = Evidence::kConsistent;
   }
+  const ShiftNeighbours shift_neighbours(neighbours, config.shift_test);
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
     if (const auto share = movingShare(scan_t, cluster, evidence, config)) {
@@ -100,7 +140,15 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
       out.clusters.push_back(std::move(cluster));
       continue;
     }
-    if (extentOf(scan_t, cluster).diagonal <= config.max_extent) continue;
+    const Extent extent = extentOf(scan_t, cluster);
+    if (carSized(extent, config) && !shift_neighbours.scans.empty() &&
+        shiftsAtOneVelocity(scan_t, cluster, shift_neighbours, config.shift)) {
+      out.scores.push_back(0.5f);
+      out.clusters.push_back(std::move(cluster));
+      ++out.shifted_clusters;
+      continue;
+    }
+    if (extent.diagonal <= config.max_extent) continue;
     // Larger than a car: a car touching a guard rail, a hedge or a parked car. The seen-through
     // points, clustered coarser, mark where a car left; each such patch with the cluster's
     // points around it (its footprint padded) is judged as a car of its own.

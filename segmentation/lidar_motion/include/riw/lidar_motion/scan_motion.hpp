@@ -5,6 +5,7 @@
 // two scans instead of scan-vs-map). Whole car-sized clusters are
 // judged, so a few grazing rays do not flag a wall.
 #include <riw/core/point_cloud.hpp>
+#include <riw/lidar_motion/cluster_shift.hpp>
 #include <riw/core/se3.hpp>
 #include <riw/slam/dynamic/ground.hpp>
 #include <riw/slam/map/range_image.hpp>
@@ -36,18 +37,26 @@ struct ScanMotionConfig {
   // scans, online); autolabel asks more of a dozen neighbours, as the map's visibility check does.
   size_t min_see_through_votes = 1;
   double min_vote_share = 0.0;
+  // The cluster-shift test (cluster_shift.hpp) for car-sized clusters nothing sees through; it
+  // needs the neighbours' time offsets and min_agreeing_fits of them, so it is off for the online
+  // segmenter's two scans (a creeping car moves a few cm between them, within the poses' noise);
+  // autolabel turns it on for its far neighbours.
+  bool shift_test = false;
+  ClusterShiftConfig shift;
 };
 
 /// One neighbour scan (sensor frame) and the pose of scan t in its frame: q = T_other_t * p.
 struct NeighbourScan {
   const PointCloud* scan = nullptr;
   SE3 T_other_t;
+  double dt = 0;  // frames from t to the neighbour (t+1: 1, t-3: -3); 0 = unknown (no shift test)
 };
 
 struct ScanMotion {
   std::vector<uint8_t> moving;                  // per point of scan t
   std::vector<std::vector<uint32_t>> clusters;  // the moving clusters (point indices)
-  std::vector<float> scores;                    // flagged share per moving cluster
+  std::vector<float> scores;                    // flagged share per moving cluster (0.5 for a shift)
+  size_t shifted_clusters = 0;                  // of them, found by the cluster-shift test
 };
 
 /// What a neighbour scan says about a point of scan t, along the ray from its own origin.
@@ -61,7 +70,8 @@ enum class Evidence : uint8_t {
 std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<uint32_t>& candidates,
                                  const NeighbourScan& other, const ScanMotionConfig& config);
 
-/// The moving car-sized clusters of scan t from the neighbours' votes (null scans skipped).
+/// The moving car-sized clusters of scan t from the neighbours' votes (null scans skipped), and
+/// with config.shift_test the car-sized clusters that shift at one velocity against them.
 ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
                                 const ScanMotionConfig& config);
 
