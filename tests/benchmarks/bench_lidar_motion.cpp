@@ -3,7 +3,7 @@
 // (BM_LidarMotion_Keyframe); the whole `lidar-motion` segmenter from constant-velocity
 // predictions, plus the image masks
 // (BM_LidarMotionSegmenter_Keyframe; the pipeline's case: no ICP); the same without poses, i.e.
-// with two ICP refinements (..._KeyframeWithoutPoses); one ICP alone (BM_ScanAlignment).
+// with two ICP refinements (..._KeyframeWithoutPoses); one ICP alone at several settings (BM_ScanAlignment/source cm/target cm/iterations).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
@@ -112,20 +112,33 @@ void BM_LidarMotionSegmenter_KeyframeWithoutPoses(benchmark::State& state) {
 }
 BENCHMARK(BM_LidarMotionSegmenter_KeyframeWithoutPoses)->Unit(benchmark::kMillisecond);
 
+/// The ICP's cost against its accuracy: source voxel (cm), target voxel (cm), iterations; the
+/// first are the defaults.
 void BM_ScanAlignment(benchmark::State& state) {
   const Frames* f = frames();
   if (!f) {
     state.SkipWithError("no ../shared/data");
     return;
   }
+  lidar_motion::ScanAlignmentConfig c;
+  c.source_voxel = static_cast<double>(state.range(0)) / 100.0;
+  c.target_voxel = static_cast<double>(state.range(1)) / 100.0;
+  c.max_iterations = static_cast<int>(state.range(2));
   double error_cm = 0;
   for (auto _ : state) {
-    const lidar_motion::ScanAlignment a = lidar_motion::alignScans(f->next, f->scan, f->T_prev_t);
+    const lidar_motion::ScanAlignment a = lidar_motion::alignScans(f->next, f->scan, f->T_prev_t, c);
     error_cm = 100.0 * (f->T_next_t * a.T_target_source).translation().norm();
   }
   state.counters["error_vs_gt_cm"] = error_cm;
 }
-BENCHMARK(BM_ScanAlignment)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScanAlignment)
+    ->Args({120, 60, 10})
+    ->Args({200, 60, 10})
+    ->Args({120, 100, 10})
+    ->Args({200, 100, 10})
+    ->Args({120, 60, 5})
+    ->Args({200, 100, 5})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
