@@ -1,9 +1,10 @@
 // The LiDAR motion test per keyframe on real scans (kitti-mini 01, frame 4 with frames 3 and 5,
 // ground-truth poses), on one core: ground classification, two range images, clustering
 // (BM_LidarMotion_Keyframe); the whole `lidar-motion` segmenter from constant-velocity
-// predictions, plus the image masks
-// (BM_LidarMotionSegmenter_Keyframe; the pipeline's case: no ICP); the same without poses, i.e.
-// with two ICP refinements (..._KeyframeWithoutPoses); one ICP alone at several settings (BM_ScanAlignment/source cm/target cm/iterations).
+// predictions, each refined by ICP (refine_poses=always), plus the image masks
+// (BM_LidarMotionSegmenter_Keyframe, the pipeline's case); the same without poses, ICP from its
+// last estimate (..._KeyframeWithoutPoses); one ICP alone at several settings
+// (BM_ScanAlignment/source voxel cm/target voxel cm/iterations).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
