@@ -1,7 +1,6 @@
 #include <riw/lidar_motion/cluster_shift.hpp>
 #include <riw/slam/lidar/kd_tree.hpp>
-
-#include <Eigen/Eigenvalues>
+#include <riw/slam/lidar/registration.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -13,21 +12,17 @@ namespace {
 
 constexpr int kNormalNeighbours = 10;
 
-/// The normal of the surface through `p`: PCA of its nearest points in `tree`.
+/// The normal of the surface through `p`: the PCA plane of its nearest points in `tree` (LOAM's
+/// plane fit); zero where they are too few or nearly collinear (no surface to slide on).
 Eigen::Vector3f surfaceNormal(const slam::lidar::KdTree& tree, const Eigen::Vector3f& p) {
   uint32_t index[kNormalNeighbours];
   float sq[kNormalNeighbours];
   const int found = tree.knn(p, kNormalNeighbours, index, sq);
-  if (found < 3) return Eigen::Vector3f::Zero();
-  Eigen::Vector3f mean = Eigen::Vector3f::Zero();
-  for (int j = 0; j < found; ++j) mean += tree.points()[index[j]];
-  mean /= static_cast<float>(found);
-  Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
-  for (int j = 0; j < found; ++j) {
-    const Eigen::Vector3f e = tree.points()[index[j]] - mean;
-    cov += e * e.transpose();
-  }
-  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f>(cov).eigenvectors().col(0);
+  std::vector<Eigen::Vector3d> neighbours;
+  neighbours.reserve(static_cast<size_t>(found));
+  for (int j = 0; j < found; ++j) neighbours.push_back(tree.points()[index[j]].cast<double>());
+  const slam::lidar::PlaneFit plane = slam::lidar::fitPlane(neighbours, std::numeric_limits<double>::infinity());
+  return plane.ok ? Eigen::Vector3f(plane.normal.cast<float>()) : Eigen::Vector3f::Zero();
 }
 
 }  // namespace
@@ -155,24 +150,26 @@ double shiftObservability(const PointCloud& scan_t, const std::vector<uint32_t>&
   return n ? sum / static_cast<double>(n) : 0.0;
 }
 
-std::optional<Eigen::Vector2f> agreedVelocity(const std::vector<std::pair<double, Eigen::Vector2f>>& shifts,
-                                              const ClusterShiftConfig& config) {
+Eigen::Vector2f fittedVelocity(const std::vector<std::pair<double, Eigen::Vector2f>>& shifts) {
   double tt = 0;
   Eigen::Vector2d td = Eigen::Vector2d::Zero();
   for (const auto& [dt, d] : shifts) tt += dt * dt, td += dt * d.cast<double>();
-  if (tt <= 0) return std::nullopt;
-  const Eigen::Vector2d v = td / tt;  // argmin_v sum |d_k - v dt_k|^2
+  return tt > 0 ? Eigen::Vector2f((td / tt).cast<float>()) : Eigen::Vector2f::Zero();
+}
+
+std::optional<Eigen::Vector2f> agreedVelocity(const std::vector<std::pair<double, Eigen::Vector2f>>& shifts,
+                                              const ClusterShiftConfig& config) {
+  if (shifts.size() < config.min_agreeing_fits) return std::nullopt;
+  const Eigen::Vector2d v = fittedVelocity(shifts).cast<double>();
   if (v.norm() > config.max_speed) return std::nullopt;
-  size_t agreeing = 0;
   double reach = 0;
   for (const auto& [dt, d] : shifts) {
     const Eigen::Vector2d predicted = v * dt;
     const double tolerance = std::max(config.residual_tolerance, config.residual_relative * predicted.norm());
     if ((d.cast<double>() - predicted).norm() > tolerance) return std::nullopt;  // one fit against: no agreement
-    ++agreeing;
     reach = std::max(reach, predicted.norm());
   }
-  if (agreeing < config.min_agreeing_fits || reach < config.min_displacement) return std::nullopt;
+  if (reach < config.min_displacement) return std::nullopt;
   return v.cast<float>();
 }
 

@@ -67,38 +67,42 @@ std::optional<double> movingShare(const PointCloud& scan, const std::vector<uint
   return share;
 }
 
-/// The neighbours with a time offset, nearest in time first, each with its column index.
-struct ShiftNeighbours {
-  std::vector<const NeighbourScan*> scans;
-  std::vector<ColumnIndex> indices;
-
+/// The neighbours with a time offset, nearest in time first; each one's column index is built
+/// when the first cluster needs it (most scans have no car-sized cluster left for this test).
+class ShiftNeighbours {
+ public:
   ShiftNeighbours(const std::vector<NeighbourScan>& neighbours, bool enabled) {
     if (!enabled) return;
     for (const NeighbourScan& n : neighbours)
-      if (n.scan && !n.scan->empty() && n.dt != 0) scans.push_back(&n);
-    std::stable_sort(scans.begin(), scans.end(),
+      if (n.scan && !n.scan->empty() && n.dt != 0) scans_.push_back(&n);
+    std::stable_sort(scans_.begin(), scans_.end(),
                      [](const NeighbourScan* a, const NeighbourScan* b) { return std::abs(a->dt) < std::abs(b->dt); });
-    indices.reserve(scans.size());
-    for (const NeighbourScan* n : scans) indices.emplace_back(*n->scan);
+    indices_.resize(scans_.size());
   }
+  bool empty() const { return scans_.empty(); }
+  size_t size() const { return scans_.size(); }
+  const NeighbourScan& scan(size_t k) const { return *scans_[k]; }
+  const ColumnIndex& index(size_t k) {
+    if (!indices_[k]) indices_[k].emplace(*scans_[k]->scan);
+    return *indices_[k];
+  }
+
+ private:
+  std::vector<const NeighbourScan*> scans_;
+  std::vector<std::optional<ColumnIndex>> indices_;
 };
 
 /// Whether a cluster shifts at one velocity against the neighbours: each fit starts from the
 /// velocity of the nearer ones, so a creeping car is followed out to the far neighbours.
-bool shiftsAtOneVelocity(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const ShiftNeighbours& n,
+bool shiftsAtOneVelocity(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, ShiftNeighbours& n,
                          const ClusterShiftConfig& config) {
   if (cluster.size() < config.min_cluster_points) return false;
   std::vector<std::pair<double, Eigen::Vector2f>> shifts;
-  double tt = 0;
-  Eigen::Vector2f td = Eigen::Vector2f::Zero();
-  for (size_t k = 0; k < n.scans.size(); ++k) {
-    const double dt = n.scans[k]->dt;
-    const Eigen::Vector2f initial = tt > 0 ? Eigen::Vector2f(td / static_cast<float>(tt) * static_cast<float>(dt))
-                                           : Eigen::Vector2f::Zero();
-    const ShiftFit fit = fitClusterShift(scan_t, cluster, *n.scans[k]->scan, n.indices[k], n.scans[k]->T_other_t, initial, config);
-    if (!fit.converged) continue;
-    shifts.emplace_back(dt, fit.shift);
-    tt += dt * dt, td += static_cast<float>(dt) * fit.shift;
+  for (size_t k = 0; k < n.size(); ++k) {
+    const NeighbourScan& other = n.scan(k);
+    const Eigen::Vector2f initial = fittedVelocity(shifts) * static_cast<float>(other.dt);
+    const ShiftFit fit = fitClusterShift(scan_t, cluster, *other.scan, n.index(k), other.T_other_t, initial, config);
+    if (fit.converged) shifts.emplace_back(other.dt, fit.shift);
   }
   const auto v = agreedVelocity(shifts, config);
   return v && shiftObservability(scan_t, cluster, v->normalized(), config.max_cluster_points) >= config.min_observability;
@@ -132,7 +136,7 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
     else if (votes > 0)
       evidence[i] = Evidence::kConsistent;
   }
-  const ShiftNeighbours shift_neighbours(neighbours, config.shift_test);
+  ShiftNeighbours shift_neighbours(neighbours, config.shift_test);
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
     if (const auto share = movingShare(scan_t, cluster, evidence, config)) {
@@ -141,7 +145,7 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
       continue;
     }
     const Extent extent = extentOf(scan_t, cluster);
-    if (carSized(extent, config) && !shift_neighbours.scans.empty() &&
+    if (carSized(extent, config) && !shift_neighbours.empty() &&
         shiftsAtOneVelocity(scan_t, cluster, shift_neighbours, config.shift)) {
       out.scores.push_back(0.5f);
       out.clusters.push_back(std::move(cluster));

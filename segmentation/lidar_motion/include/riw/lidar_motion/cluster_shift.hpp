@@ -75,6 +75,10 @@ ShiftFit fitClusterShift(const PointCloud& scan_t, const std::vector<uint32_t>& 
                          const ColumnIndex& other_index, const SE3& T_other_t, const Eigen::Vector2f& initial,
                          const ClusterShiftConfig& config);
 
+/// The least-squares velocity through the origin of shifts (dt, d): sum dt d / sum dt^2 (zero
+/// without a shift at dt != 0).
+Eigen::Vector2f fittedVelocity(const std::vector<std::pair<double, Eigen::Vector2f>>& shifts);
+
 /// The constant velocity (m per frame, scan t's frame) that the shifts (dt, d) agree with, when
 /// at least min_agreeing_fits agree and the displacement reaches min_displacement; else nullopt.
 std::optional<Eigen::Vector2f> agreedVelocity(const std::vector<std::pair<double, Eigen::Vector2f>>& shifts,
