@@ -1,14 +1,17 @@
 // The LiDAR motion test per keyframe on real scans (kitti-mini 01, frame 4 with frames 3 and 5,
 // ground-truth poses), on one core: ground classification, two range images, clustering
 // (BM_LidarMotion_Keyframe); the whole `lidar-motion` segmenter from constant-velocity
-// predictions, each refined by ICP (refine_poses=always), plus the image masks
+// predictions, each refined by projective ICP in the neighbour's range image (refine_poses=always),
+// plus the image masks
 // (BM_LidarMotionSegmenter_Keyframe, the pipeline's case); the same without poses, ICP from its
-// last estimate (..._KeyframeWithoutPoses); one ICP alone at several settings
-// (BM_ScanAlignment/source voxel cm/target voxel cm/iterations).
+// last estimate (..._KeyframeWithoutPoses); one k-d tree ICP alone at several settings
+// (BM_ScanAlignment/source voxel cm/target voxel cm/iterations, the first frame's case); one
+// projective ICP with its range image (BM_ProjectiveAlignment/iterations).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/lidar_motion/lidar_motion_segmenter.hpp>
+#include <riw/lidar_motion/projective_alignment.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
 
 #include <benchmark/benchmark.h>
@@ -126,11 +129,14 @@ void BM_ScanAlignment(benchmark::State& state) {
   c.target_voxel = static_cast<double>(state.range(1)) / 100.0;
   c.max_iterations = static_cast<int>(state.range(2));
   double error_cm = 0;
+  lidar_motion::ScanAlignment a;
   for (auto _ : state) {
-    const lidar_motion::ScanAlignment a = lidar_motion::alignScans(f->next, f->scan, f->T_prev_t, c);
+    a = lidar_motion::alignScans(f->next, f->scan, f->T_prev_t, c);
     error_cm = 100.0 * (f->T_next_t * a.T_target_source).translation().norm();
   }
   state.counters["error_vs_gt_cm"] = error_cm;
+  state.counters["iterations"] = a.iterations;
+  state.counters["matches"] = static_cast<double>(a.matches);
 }
 BENCHMARK(BM_ScanAlignment)
     ->Args({120, 60, 10})
@@ -140,6 +146,33 @@ BENCHMARK(BM_ScanAlignment)
     ->Args({120, 60, 5})
     ->Args({200, 100, 5})
     ->Unit(benchmark::kMillisecond);
+
+/// The projective ICP the segmenter runs from a prediction: scan t (source voxel 1.2 m) against
+/// frame 5's range image, from the previous frame's motion, at several iteration counts (the first is the default); the
+/// image is built per iteration, as per keyframe.
+void BM_ProjectiveAlignment(benchmark::State& state) {
+  const Frames* f = frames();
+  if (!f) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  const lidar_motion::ScanAlignmentConfig c;
+  lidar_motion::ProjectiveAlignmentConfig pc;
+  pc.max_iterations = static_cast<int>(state.range(0));
+  const std::vector<Eigen::Vector3f> source = lidar_motion::usablePoints(f->scan, c.min_range, c.max_range, c.source_voxel);
+  double error_cm = 0;
+  lidar_motion::ScanAlignment a;
+  for (auto _ : state) {
+    const lidar_motion::NeighbourImage image(f->next, slam::RangeImageGeometry{}, pc);
+    a = lidar_motion::alignToImage(source, image, f->T_prev_t.inverse(), c);
+    error_cm = 100.0 * (a.T_target_source * f->T_next_t.inverse()).translation().norm();
+  }
+  state.counters["error_vs_gt_cm"] = error_cm;
+  state.counters["iterations"] = a.iterations;
+  state.counters["matches"] = static_cast<double>(a.matches);
+  state.counters["source_points"] = static_cast<double>(source.size());
+}
+BENCHMARK(BM_ProjectiveAlignment)->Arg(6)->Arg(10)->Arg(4)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

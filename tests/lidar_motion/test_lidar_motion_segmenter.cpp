@@ -139,17 +139,9 @@ TEST(LidarMotionSegmenter, ParsesItsOptions) {
   EXPECT_EQ(registry.create("lidar-motion")->name(), "lidar-motion");
 }
 
-/// A street: walls on both sides with doorways, a wall across the end, parked boxes.
-std::vector<Box> street() {
-  return {Box{{-30.f, 7.f, 0.f}, {-5.f, 7.5f, 6.f}},  Box{{-3.f, 7.f, 0.f}, {25.f, 7.5f, 8.f}},
-          Box{{-30.f, -8.f, 0.f}, {10.f, -7.5f, 5.f}}, Box{{12.f, -8.f, 0.f}, {30.f, -7.5f, 7.f}},
-          Box{{35.f, -20.f, 0.f}, {36.f, 20.f, 10.f}},  Box{{5.f, 3.f, 0.f}, {9.f, 5.f, 1.5f}},
-          Box{{-12.f, -5.f, 0.f}, {-8.f, -3.f, 1.6f}},  Box{{18.f, -6.f, 0.f}, {19.f, -5.f, 3.f}}};
-}
-
 TEST(ScanAlignment, RecoversAKnownMotionFromAFarStart) {
-  const PointCloud target = castScan(0.f, street());
-  const PointCloud source = castScan(1.2f, street());
+  const PointCloud target = castScan(0.f, slam::box_scene::street());
+  const PointCloud source = castScan(1.2f, slam::box_scene::street());
   const SE3 truth = poseAt(0.f).inverse() * poseAt(1.2f);  // 1.2 m forward
   const SE3 start(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(0.5, 0.3, 0.0));
   const ScanAlignment a = alignScans(source, target, start);
@@ -165,7 +157,7 @@ TEST(ScanAlignment, RecoversAKnownMotionFromAFarStart) {
 }
 
 TEST(LidarMotionSegmenter, EstimatesTheMotionItselfWhenTheContextHasNoPoses) {
-  std::vector<Box> moved = street(), parked = street();
+  std::vector<Box> moved = slam::box_scene::street(), parked = slam::box_scene::street();
   parked.push_back(kCarAt8);
   moved.push_back(Box{{12.f, -1.f, 0.f}, {16.f, 1.f, 1.5f}});  // drove 4 m while the ego drove 1.2 m
   const PointCloud t = castScan(0.f, parked);

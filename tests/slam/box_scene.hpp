@@ -56,4 +56,12 @@ inline PointCloud castScan(float x, const std::vector<Box>& boxes, bool road = t
 /// The sensor pose of castScan(x, ...).
 inline SE3 poseAt(float x) { return SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0.0, 1.73)); }
 
+/// A street: walls on both sides with doorways, a wall across the end, parked boxes.
+inline std::vector<Box> street() {
+  return {Box{{-30.f, 7.f, 0.f}, {-5.f, 7.5f, 6.f}},  Box{{-3.f, 7.f, 0.f}, {25.f, 7.5f, 8.f}},
+          Box{{-30.f, -8.f, 0.f}, {10.f, -7.5f, 5.f}}, Box{{12.f, -8.f, 0.f}, {30.f, -7.5f, 7.f}},
+          Box{{35.f, -20.f, 0.f}, {36.f, 20.f, 10.f}},  Box{{5.f, 3.f, 0.f}, {9.f, 5.f, 1.5f}},
+          Box{{-12.f, -5.f, 0.f}, {-8.f, -3.f, 1.6f}},  Box{{18.f, -6.f, 0.f}, {19.f, -5.f, 3.f}}};
+}
+
 }  // namespace riw::slam::box_scene

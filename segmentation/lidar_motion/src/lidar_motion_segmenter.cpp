@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numeric>
 
 namespace riw::lidar_motion {
@@ -31,26 +32,32 @@ size_t parseCount(const std::string& key, const std::string& value) {
   return static_cast<size_t>(v);
 }
 
-/// The context's pose, else a fallback, refined against scan t when configured. Without any
-/// prediction (the first frames) ICP also starts from motions along the driving axis, as far as
-/// a car drives in a frame at highway speed, and keeps the start that matches most points:
-/// from "no motion", ICP does not converge beyond about a metre.
-SE3 neighbourPose(const PointCloud& neighbour, const PointCloud& scan_t, std::optional<AlignmentTarget>& target,
-                  const std::optional<SE3>& given, const std::optional<SE3>& fallback,
-                  const LidarMotionSegmenterConfig& config) {
+/// T_neighbour_t: the context's pose, else a fallback, refined against the neighbour's image when
+/// configured (projective ICP, projective_alignment.hpp). Without any prediction (the first
+/// frames) the k-d tree ICP starts from motions along the driving axis too, as far as a car
+/// drives in a frame at highway speed, and keeps the start that matches most points: from "no
+/// motion", ICP does not converge beyond about a metre, and projective pairing even less.
+SE3 neighbourPose(const NeighbourImage& neighbour, const std::vector<Eigen::Vector3f>& source, const PointCloud& scan_t,
+                  std::optional<AlignmentTarget>& target, const std::optional<SE3>& given_T_t_n,
+                  const std::optional<SE3>& fallback_T_t_n, const LidarMotionSegmenterConfig& config) {
   using Refine = LidarMotionSegmenterConfig::Refine;
-  const SE3 initial = given ? *given : fallback.value_or(SE3());
-  if (config.refine_poses == Refine::kNever || (config.refine_poses == Refine::kAuto && given)) return initial;
+  const std::optional<SE3> start = given_T_t_n ? given_T_t_n : fallback_T_t_n;
+  const SE3 initial = start.value_or(SE3());
+  if (config.refine_poses == Refine::kNever || (config.refine_poses == Refine::kAuto && given_T_t_n))
+    return initial.inverse();
+  if (start) {
+    const ScanAlignment a = alignToImage(source, neighbour, start->inverse(), config.alignment);
+    return a.ok ? a.T_target_source : start->inverse();
+  }
   std::vector<SE3> starts{initial};
-  if (!given && !fallback)
-    for (double x : {-3.0, -1.5, 1.5, 3.0}) starts.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, 0));
+  for (double x : {-3.0, -1.5, 1.5, 3.0}) starts.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, 0));
   std::optional<ScanAlignment> best;
   if (!target) target.emplace(scan_t, config.alignment);  // scan t's planes serve both neighbours
-  for (const SE3& start : starts) {
-    const ScanAlignment a = target->align(neighbour, start);
+  for (const SE3& s : starts) {
+    const ScanAlignment a = target->align(neighbour.scan(), s);
     if (a.ok && (!best || a.matches > best->matches)) best = a;
   }
-  return best ? best->T_target_source : initial;
+  return (best ? best->T_target_source : initial).inverse();
 }
 
 }  // namespace
@@ -102,20 +109,28 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     throw Error("lidar-motion segmenter: the context has neither neighbour scan (frames t-1, t+1)");
   const PointCloud& scan = *ctx.scan;
   std::vector<NeighbourScan> neighbours;
-  std::optional<AlignmentTarget> target;  // built when a neighbour needs ICP
+  // Each neighbour's range image serves its ICP and its see-through test.
+  while (images_.size() < 2) images_.push_back(std::make_unique<NeighbourImage>(config_.motion.range_image, config_.projective));
+  const std::vector<Eigen::Vector3f> source = usablePoints(scan, config_.alignment.min_range, config_.alignment.max_range,
+                                                           config_.alignment.source_voxel);
+  std::optional<AlignmentTarget> target;  // built when a neighbour has no predicted pose
   const std::optional<SE3> predicted = last_T_t_t1_;
   if (ctx.next_scan) {
-    const SE3 T_t_t1 = neighbourPose(*ctx.next_scan, scan, target, ctx.T_t_t1, predicted, config_);
-    last_T_t_t1_ = T_t_t1;
-    neighbours.push_back({ctx.next_scan, T_t_t1.inverse(), 1.0});
+    NeighbourImage& image = *images_[0];
+    image.reset(*ctx.next_scan);
+    const SE3 T_t1_t = neighbourPose(image, source, scan, target, ctx.T_t_t1, predicted, config_);
+    last_T_t_t1_ = T_t1_t.inverse();
+    neighbours.push_back({ctx.next_scan, T_t1_t, 1.0, &image.ranges()});
   }
   if (ctx.previous_scan) {
     // Without a next scan the last motion is still the best guess for t-1 -> t.
     std::optional<SE3> previous_guess;
     if (predicted) previous_guess = predicted->inverse();
-    const SE3 T_t_tm1 = neighbourPose(*ctx.previous_scan, scan, target, ctx.T_t_tm1, previous_guess, config_);
-    if (!ctx.next_scan) last_T_t_t1_ = T_t_tm1.inverse();
-    neighbours.push_back({ctx.previous_scan, T_t_tm1.inverse(), -1.0});
+    NeighbourImage& image = *images_[1];
+    image.reset(*ctx.previous_scan);
+    const SE3 T_tm1_t = neighbourPose(image, source, scan, target, ctx.T_t_tm1, previous_guess, config_);
+    if (!ctx.next_scan) last_T_t_t1_ = T_tm1_t;
+    neighbours.push_back({ctx.previous_scan, T_tm1_t, -1.0, &image.ranges()});
   }
   const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
   InstanceMasks masks;

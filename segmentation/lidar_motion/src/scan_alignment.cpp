@@ -10,8 +10,6 @@
 
 namespace riw::lidar_motion {
 
-namespace {
-
 std::vector<Eigen::Vector3f> usablePoints(const PointCloud& scan, double min_range, double max_range, double voxel) {
   std::vector<Eigen::Vector3f> points;
   points.reserve(scan.size());
@@ -23,8 +21,6 @@ std::vector<Eigen::Vector3f> usablePoints(const PointCloud& scan, double min_ran
   }
   return slam::lidar::voxelDownsample(points, voxel);
 }
-
-}  // namespace
 
 AlignmentTarget::AlignmentTarget(const PointCloud& target, const ScanAlignmentConfig& config) : config_(config) {
   tree_.build(usablePoints(target, config.min_range, config.max_range, config.target_voxel));
@@ -58,54 +54,40 @@ const Eigen::Vector3f& AlignmentTarget::normal(uint32_t j) const {
   return normals_[j];
 }
 
+void PointToPlaneSystem::add(const Eigen::Vector3d& q, const Eigen::Vector3d& p, const Eigen::Vector3d& n, double huber) {
+  const double r = n.dot(q - p);
+  // Left perturbation T <- exp(xi) T: d r / d xi = [n^T, (q x n)^T].
+  Eigen::Matrix<double, 6, 1> J;
+  J << n, q.cross(n);
+  const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
+  H += w * J * J.transpose();
+  g += w * J * r;
+  ++matches;
+  sum_sq += r * r;
+}
+
 ScanAlignment AlignmentTarget::align(const PointCloud& source, const SE3& initial) const {
-  ScanAlignment out;
-  out.T_target_source = initial;
   const ScanAlignmentConfig& config = config_;
   const std::vector<Eigen::Vector3f> src = usablePoints(source, config.min_range, config.max_range, config.source_voxel);
-  if (src.size() < config.min_matches || tree_.size() < config.min_matches) return out;
-  SE3 T = initial;
-  const int iterations = std::max(1, config.max_iterations);
-  for (int it = 0; it < iterations; ++it) {
-    // The gate shrinks geometrically from the first iteration's to the final one's.
-    const double s = iterations > 1 ? std::min(1.0, it / (0.5 * iterations)) : 1.0;
-    const double gate = config.max_correspondence * std::pow(config.min_correspondence / config.max_correspondence, s);
+  if (src.size() < config.min_matches || tree_.size() < config.min_matches) {
+    ScanAlignment out;
+    out.T_target_source = initial;
+    return out;
+  }
+  return iteratePointToPlane(initial, config, [&](const SE3& T, double gate, PointToPlaneSystem& system) {
     const float gate_sq = static_cast<float>(gate * gate);
     const Eigen::Matrix3d R = T.rotation();
     const Eigen::Vector3d t = T.translation();
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-    size_t matches = 0;
-    double sum_sq = 0;
     for (const Eigen::Vector3f& p : src) {
       const Eigen::Vector3d q = R * p.cast<double>() + t;
       uint32_t j = 0;
       float d2 = 0;
       if (tree_.knn(q.cast<float>(), 1, &j, &d2, gate_sq) < 1) continue;
-      const Eigen::Vector3d n = normal(j).cast<double>();
+      const Eigen::Vector3f& n = normal(j);
       if (n.isZero()) continue;
-      const double r = n.dot(q - tree_.points()[j].cast<double>());
-      // Left perturbation T <- exp(xi) T: d r / d xi = [n^T, (q x n)^T].
-      Eigen::Matrix<double, 6, 1> J;
-      J << n, q.cross(n);
-      const double w = std::abs(r) <= config.huber ? 1.0 : config.huber / std::abs(r);
-      H += w * J * J.transpose();
-      g += w * J * r;
-      ++matches;
-      sum_sq += r * r;
+      system.add(q, tree_.points()[j].cast<double>(), n.cast<double>(), config.huber);
     }
-    out.matches = matches;
-    out.iterations = it + 1;
-    if (matches < config.min_matches) return out;
-    out.rms_residual = std::sqrt(sum_sq / static_cast<double>(matches));
-    const Vector6d xi = H.ldlt().solve(-g);
-    if (!xi.allFinite()) return out;
-    T = SE3::exp(xi) * T;
-    if (xi.norm() < config.converged && s >= 1.0) break;
-  }
-  out.T_target_source = T;
-  out.ok = true;
-  return out;
+  });
 }
 
 ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, const SE3& initial,

@@ -12,8 +12,12 @@ std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<ui
                                   const NeighbourScan& other, const ScanMotionConfig& config) {
   std::vector<Evidence> flags(candidates.size(), Evidence::kUnknown);
   if (!other.scan || other.scan->empty()) return flags;
-  slam::SphericalRangeImage image(config.range_image);
-  for (const Eigen::Vector3f& p : other.scan->xyz) image.add(p);
+  std::optional<slam::SphericalRangeImage> own;
+  if (!other.image) {
+    own.emplace(config.range_image);
+    for (const Eigen::Vector3f& p : other.scan->xyz) own->add(p);
+  }
+  const slam::SphericalRangeImage& image = other.image ? *other.image : *own;
   const Eigen::Matrix3f R = other.T_other_t.rotation().cast<float>();
   const Eigen::Vector3f t = other.T_other_t.translation().cast<float>();
   for (size_t k = 0; k < candidates.size(); ++k) {

@@ -6,7 +6,7 @@ neck: {type: fpn, channels: 64}
 temporal: {enabled: true, levels: [3, 4, 5], kernel: 3}
 head: {size: light, num_classes: 1}
 train:
-  steps: 10000          # about 2.5 h at 0.9 s per step on 2 cores (quiet machine); 18000 took 5-7 h
+  steps: 6000           # the shipped model's budget (riwnet_default.yaml); --steps overrides
   batch: 2              # frame pairs per step (the paper's)
   lr: 0.001             # the paper's SGD settings
   momentum: 0.9

@@ -1,8 +1,9 @@
 #include <riw/slam/lidar/voxel_filter.hpp>
+#include <riw/slam/map/voxel_grid.hpp>
 
 #include <cmath>
 #include <numeric>
-#include <unordered_set>
+#include <algorithm>
 
 namespace riw::slam::lidar {
 
@@ -23,11 +24,15 @@ std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>&
     return kept;
   }
   const float inv = static_cast<float>(1.0 / voxel_size);
-  std::unordered_set<uint64_t> occupied;
-  occupied.reserve(points.size());
-  kept.reserve(points.size() / 2);
-  for (size_t i = 0; i < points.size(); ++i)
-    if (occupied.insert(voxelKey(points[i], inv)).second) kept.push_back(static_cast<uint32_t>(i));
+  // The open-addressing map, not std::unordered_set: 120k inserts of a scan took 4 ms there,
+  // three times per keyframe in the LiDAR motion test. It grows from a small table: a
+  // downsampled scan occupies a few thousand voxels.
+  VoxelHashMap occupied(std::min<size_t>(points.size(), 4096));
+  kept.reserve(std::min<size_t>(points.size(), 16384));
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto index = static_cast<uint32_t>(kept.size());
+    if (occupied.insert(voxelKey(points[i], inv), index) == index) kept.push_back(static_cast<uint32_t>(i));
+  }
   return kept;
 }
 

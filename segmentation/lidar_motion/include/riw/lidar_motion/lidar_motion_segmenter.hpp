@@ -1,24 +1,31 @@
 #pragma once
 // The `lidar-motion` segmenter: moving cars of keyframe t from its neighbour scans, no training.
-// The scans of t-1 and t+1 come with the context (the segmenter says so in needs()), the
-// predicted poses are refined by scan-to-scan ICP, detectMovingClusters finds the car-sized
+// The scans of t-1 and t+1 come with the context (the segmenter says so in needs()), each goes
+// into one range image (projective_alignment.hpp) that serves the ICP refining its predicted
+// pose and the see-through test, detectMovingClusters finds the car-sized
 // clusters the neighbours see through, and the result is both per-point flags for the scan
 // (the dynamic filter removes them in and out of the camera's view) and instance masks of
 // image_2 (the clusters' points projected and made dense).
+#include <riw/lidar_motion/projective_alignment.hpp>
 #include <riw/lidar_motion/scan_alignment.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
 #include <riw/segmentation/motion_segmenter.hpp>
 
+#include <memory>
 #include <optional>
+#include <vector>
 
 namespace riw::lidar_motion {
 
 struct LidarMotionSegmenterConfig {
   ScanMotionConfig motion;
   ScanAlignmentConfig alignment;
-  // ICP of a neighbour to scan t: kAuto only when the context brings no pose of it (the
-  // pipeline's constant-velocity prediction is within a few cm at 10 Hz, well inside the
-  // see-through margin, and ICP would triple the cost), kAlways from the given pose too.
+  ProjectiveAlignmentConfig projective;  // the ICP's pairing in the neighbours' range images
+  // ICP of scan t to a neighbour: kAuto only when the context brings no pose of it, kAlways
+  // from the given pose too (the pipeline's poses are up to 19 cm off on the highway before its
+  // LiDAR refinement; kitti-mini 01 map DA 74.3 -> 81.0 % with kAlways). From a pose, the
+  // pairing is projective in the neighbour's range image; without one (the first frame), a k-d
+  // tree search from several starts.
   enum class Refine { kNever, kAuto, kAlways };
   Refine refine_poses = Refine::kAlways;
   int mask_point_radius = 3;   // px, disc drawn per projected point (HDL-64E rows are ~5 px apart)
@@ -45,6 +52,8 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   LidarMotionSegmenterConfig config_;
   // The last estimated motion T_t_t1, the prediction when a context brings none (frames in order).
   std::optional<SE3> last_T_t_t1_;
+  // The neighbours' range images (next, previous), reused from keyframe to keyframe.
+  std::vector<std::unique_ptr<NeighbourImage>> images_;
 };
 
 /// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,

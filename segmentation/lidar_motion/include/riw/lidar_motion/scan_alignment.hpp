@@ -8,6 +8,10 @@
 #include <riw/core/se3.hpp>
 #include <riw/slam/lidar/kd_tree.hpp>
 
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -24,7 +28,7 @@ struct ScanAlignmentConfig {
   double min_correspondence = 0.5;   // ... shrinking to this one
   double huber = 0.1;                // m
   int max_iterations = 10;
-  double converged = 1e-4;           // |update| (m and rad) that ends the iterations
+  double converged = 1e-3;           // |update| (m and rad) that ends the iterations
   size_t min_matches = 100;          // fewer: not ok, the initial pose is returned
 };
 
@@ -35,6 +39,36 @@ struct ScanAlignment {
   size_t matches = 0;      // plane matches of the last iteration
   double rms_residual = 0; // m, of those matches
 };
+
+/// The points of `scan` an alignment uses: finite, with a range in [min_range, max_range], the
+/// first of each voxel.
+std::vector<Eigen::Vector3f> usablePoints(const PointCloud& scan, double min_range, double max_range, double voxel);
+
+/// The normal equations of one Gauss-Newton step of point-to-plane ICP with Huber weights,
+/// shared by the k-d tree and the projective pairing.
+struct PointToPlaneSystem {
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  size_t matches = 0;
+  double sum_sq = 0;
+  /// Point q (already transformed) paired with plane (point p, unit normal n).
+  void add(const Eigen::Vector3d& q, const Eigen::Vector3d& p, const Eigen::Vector3d& n, double huber);
+};
+
+/// Progress of the gate schedule at iteration `it` of `iterations`: 0 first, 1 from the half on.
+inline double gateProgress(int it, int iterations) {
+  return iterations > 1 ? std::min(1.0, it / (0.5 * iterations)) : 1.0;
+}
+/// The pairing gate (m) at a schedule progress s: geometric from max_correspondence (s = 0) to
+/// min_correspondence (s = 1).
+inline double correspondenceGate(double s, const ScanAlignmentConfig& config) {
+  return config.max_correspondence * std::pow(config.min_correspondence / config.max_correspondence, s);
+}
+
+/// Runs ICP from `initial`: `pair(T, gate, system)` adds the pairs of every source point at pose
+/// T, each step applies exp(xi) on the left, until |xi| < converged once the gate is final.
+template <typename PairFn>
+ScanAlignment iteratePointToPlane(const SE3& initial, const ScanAlignmentConfig& config, PairFn&& pair);
 
 /// A reference scan prepared for alignments to it: downsampled points in a k-d tree, their
 /// local planes fitted on first use (only the matched points ever need one).
@@ -55,6 +89,30 @@ class AlignmentTarget {
   mutable std::vector<Eigen::Vector3f> normals_;
   mutable std::vector<uint8_t> fitted_;
 };
+
+template <typename PairFn>
+ScanAlignment iteratePointToPlane(const SE3& initial, const ScanAlignmentConfig& config, PairFn&& pair) {
+  ScanAlignment out;
+  out.T_target_source = initial;
+  SE3 T = initial;
+  const int iterations = std::max(1, config.max_iterations);
+  for (int it = 0; it < iterations; ++it) {
+    const double s = gateProgress(it, iterations);
+    PointToPlaneSystem system;
+    pair(T, correspondenceGate(s, config), system);
+    out.matches = system.matches;
+    out.iterations = it + 1;
+    if (system.matches < config.min_matches) return out;
+    out.rms_residual = std::sqrt(system.sum_sq / static_cast<double>(system.matches));
+    const Vector6d xi = system.H.ldlt().solve(-system.g);
+    if (!xi.allFinite()) return out;
+    T = SE3::exp(xi) * T;
+    if (xi.norm() < config.converged && s >= 1.0) break;
+  }
+  out.T_target_source = T;
+  out.ok = true;
+  return out;
+}
 
 /// AlignmentTarget(target, config).align(source, initial).
 ScanAlignment alignScans(const PointCloud& source, const PointCloud& target, const SE3& initial,

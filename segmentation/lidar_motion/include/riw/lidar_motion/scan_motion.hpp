@@ -50,6 +50,9 @@ struct NeighbourScan {
   const PointCloud* scan = nullptr;
   SE3 T_other_t;
   double dt = 0;  // frames from t to the neighbour (t+1: 1, t-3: -3); 0 = unknown (no shift test)
+  // The scan's range image (geometry of ScanMotionConfig::range_image) when the caller built it
+  // already (the segmenter's ICP pairs points in it); null: seenThrough builds one.
+  const slam::SphericalRangeImage* image = nullptr;
 };
 
 struct ScanMotion {
