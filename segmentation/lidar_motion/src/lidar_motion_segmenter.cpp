@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <memory>
 #include <numeric>
 
 namespace riw::lidar_motion {
@@ -95,7 +94,10 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
   return c;
 }
 
-LidarMotionSegmenter::LidarMotionSegmenter(LidarMotionSegmenterConfig config) : config_(std::move(config)) {}
+LidarMotionSegmenter::LidarMotionSegmenter(LidarMotionSegmenterConfig config)
+    : config_(std::move(config)),
+      next_image_(config_.motion.range_image, config_.projective),
+      previous_image_(config_.motion.range_image, config_.projective) {}
 
 SegmenterNeeds LidarMotionSegmenter::needs() const {
   SegmenterNeeds n;
@@ -109,14 +111,16 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     throw Error("lidar-motion segmenter: the context has neither neighbour scan (frames t-1, t+1)");
   const PointCloud& scan = *ctx.scan;
   std::vector<NeighbourScan> neighbours;
-  // Each neighbour's range image serves its ICP and its see-through test.
-  while (images_.size() < 2) images_.push_back(std::make_unique<NeighbourImage>(config_.motion.range_image, config_.projective));
-  const std::vector<Eigen::Vector3f> source = usablePoints(scan, config_.alignment.min_range, config_.alignment.max_range,
-                                                           config_.alignment.source_voxel);
+  // Each neighbour's range image serves its ICP and its see-through test; scan t's points are
+  // the ICP's source (none needed when no pose is refined).
+  const std::vector<Eigen::Vector3f> source =
+      config_.refine_poses == LidarMotionSegmenterConfig::Refine::kNever
+          ? std::vector<Eigen::Vector3f>{}
+          : usablePoints(scan, config_.alignment.min_range, config_.alignment.max_range, config_.alignment.source_voxel);
   std::optional<AlignmentTarget> target;  // built when a neighbour has no predicted pose
   const std::optional<SE3> predicted = last_T_t_t1_;
   if (ctx.next_scan) {
-    NeighbourImage& image = *images_[0];
+    NeighbourImage& image = next_image_;
     image.reset(*ctx.next_scan);
     const SE3 T_t1_t = neighbourPose(image, source, scan, target, ctx.T_t_t1, predicted, config_);
     last_T_t_t1_ = T_t1_t.inverse();
@@ -126,7 +130,7 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     // Without a next scan the last motion is still the best guess for t-1 -> t.
     std::optional<SE3> previous_guess;
     if (predicted) previous_guess = predicted->inverse();
-    NeighbourImage& image = *images_[1];
+    NeighbourImage& image = previous_image_;
     image.reset(*ctx.previous_scan);
     const SE3 T_tm1_t = neighbourPose(image, source, scan, target, ctx.T_t_tm1, previous_guess, config_);
     if (!ctx.next_scan) last_T_t_t1_ = T_tm1_t;

@@ -52,8 +52,8 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   LidarMotionSegmenterConfig config_;
   // The last estimated motion T_t_t1, the prediction when a context brings none (frames in order).
   std::optional<SE3> last_T_t_t1_;
-  // The neighbours' range images (next, previous), reused from keyframe to keyframe.
-  std::vector<std::unique_ptr<NeighbourImage>> images_;
+  // The neighbours' range images, reused from keyframe to keyframe.
+  NeighbourImage next_image_, previous_image_;
 };
 
 /// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,
