@@ -1,9 +1,9 @@
 #include <riw/slam/lidar/voxel_filter.hpp>
 #include <riw/slam/map/voxel_grid.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <algorithm>
 
 namespace riw::slam::lidar {
 
@@ -24,9 +24,8 @@ std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>&
     return kept;
   }
   const float inv = static_cast<float>(1.0 / voxel_size);
-  // The open-addressing map, not std::unordered_set: 120k inserts of a scan took 4 ms there,
-  // three times per keyframe in the LiDAR motion test. It grows from a small table: a
-  // downsampled scan occupies a few thousand voxels.
+  // The open-addressing map, not std::unordered_set (a node allocation per voxel); the output is
+  // the same. It grows from a small table: a downsampled scan occupies a few thousand voxels.
   VoxelHashMap occupied(std::min<size_t>(points.size(), 4096));
   kept.reserve(std::min<size_t>(points.size(), 16384));
   for (size_t i = 0; i < points.size(); ++i) {
