@@ -134,6 +134,8 @@ KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& 
     SegmentationContext ctx;
     ctx.scan = &current.scan;
     ctx.calib = &sequence.calibration();
+    ctx.frame = t;
+    if (!poses_velo.empty()) ctx.T_world_t = poses_velo[t];
     if (neighbours) {
       if (t > 0) ctx.previous_scan = &frame(t - 1).scan;
       if (t + 1 < sequence.size()) ctx.next_scan = &frame(t + 1).scan;

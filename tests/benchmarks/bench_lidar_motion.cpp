@@ -3,7 +3,10 @@
 // (BM_LidarMotion_Keyframe); the whole `lidar-motion` segmenter from constant-velocity
 // predictions, each refined by projective ICP in the neighbour's range image (refine_poses=always),
 // plus the image masks
-// (BM_LidarMotionSegmenter_Keyframe, the pipeline's case); the same without poses, ICP from its
+// (BM_LidarMotionSegmenter_Keyframe, the pipeline's case, no earlier keyframes); frame 8 after
+// frames 0-7, so with its three far neighbours (frames 5, 2, 0) at ground-truth world poses, each
+// refined too (..._WithFarNeighbours/shift:1/refine:1/far:3, the steady state of a sequence;
+// the other arguments take the shift test, the ICP or far neighbours away); the same without poses, ICP from its
 // last estimate (..._KeyframeWithoutPoses); one k-d tree ICP alone at several settings
 // (BM_ScanAlignment/source voxel cm/target voxel cm/iterations, the first frame's case); one
 // projective ICP with its range image (BM_ProjectiveAlignment/iterations).
@@ -98,6 +101,60 @@ void BM_LidarMotionSegmenter_Keyframe(benchmark::State& state) {
   state.counters["moving_points"] = static_cast<double>(moving);
 }
 BENCHMARK(BM_LidarMotionSegmenter_Keyframe)->Unit(benchmark::kMillisecond);
+
+/// Frame 8 of kitti-mini 01 after frames 0-7 (untimed), as the pipeline gives it: world poses,
+/// constant-velocity predictions of t-1 and t+1.
+void BM_LidarMotionSegmenter_KeyframeWithFarNeighbours(benchmark::State& state) {
+  if (!test::haveSharedData()) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
+  const std::vector<SE3> cam0 = kitti::readPoses(test::sharedData("kitti-gt-poses/poses/01.txt"));
+  const SE3 Tr = seq.calibration().T_cam0_velo;
+  std::vector<PointCloud> scans;
+  std::vector<SE3> world;
+  for (size_t i = 0; i < 10; ++i) scans.push_back(seq.load(i).scan), world.push_back(Tr.inverse() * cam0.at(i) * Tr);
+  const KittiCalibration calib = seq.calibration();
+  const cv::Mat image(376, 1241, CV_8UC3, cv::Scalar::all(0));
+  const auto context = [&](size_t t) {
+    SegmentationContext ctx;
+    ctx.scan = &scans[t];
+    ctx.calib = &calib;
+    ctx.frame = t;
+    ctx.T_world_t = world[t];
+    if (t > 0) ctx.previous_scan = &scans[t - 1], ctx.T_t_tm1 = world[t].inverse() * world[t - 1];
+    ctx.next_scan = &scans[t + 1];
+    if (ctx.T_t_tm1) ctx.T_t_t1 = ctx.T_t_tm1->inverse();
+    return ctx;
+  };
+  size_t instances = 0;
+  // Args: shift test on/off, ICP refinement on/off (off: the given poses), far neighbours used
+  // (the first 1-3 of the default offsets 3, 6, 10).
+  lidar_motion::LidarMotionSegmenterConfig config;
+  config.motion.shift_test = state.range(0) != 0;
+  if (state.range(1) == 0) config.refine_poses = lidar_motion::LidarMotionSegmenterConfig::Refine::kAuto;
+  config.far_offsets.resize(static_cast<size_t>(std::clamp<int64_t>(state.range(2), 1, 3)));
+  // One segmenter throughout: restarting at frame 0 recycles the kept keyframes' image buffers,
+  // as evicting old keyframes does on a long sequence (fresh 3.4 MB buffers fault their pages in).
+  lidar_motion::LidarMotionSegmenter segmenter(config);
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (size_t t = 0; t < 8; ++t) segmenter.segment(image, image, context(t));
+    state.ResumeTiming();
+    instances = segmenter.segment(image, image, context(8)).scores.size();
+  }
+  state.counters["instances"] = static_cast<double>(instances);
+}
+BENCHMARK(BM_LidarMotionSegmenter_KeyframeWithFarNeighbours)
+    ->ArgNames({"shift", "refine", "far"})
+    ->Args({1, 1, 3})  // the defaults
+    ->Args({0, 1, 3})
+    ->Args({1, 0, 3})
+    ->Args({0, 0, 3})
+    ->Args({1, 1, 1})
+    ->Args({1, 1, 2})
+    ->Unit(benchmark::kMillisecond);
 
 /// Without poses in the context (segment-eval without --poses): two ICP refinements from the
 /// segmenter's last estimate, primed here by one call.

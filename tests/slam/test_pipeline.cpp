@@ -183,7 +183,8 @@ class ScanRecordingSegmenter final : public MotionSegmenter {
  public:
   struct Call {
     size_t scan_points = 0, previous_points = 0, next_points = 0;
-    std::optional<SE3> T_t_tm1, T_t_t1;
+    std::optional<SE3> T_t_tm1, T_t_t1, T_world_t;
+    std::optional<size_t> frame;
   };
   explicit ScanRecordingSegmenter(std::vector<Call>* calls) : calls_(calls) {}
   std::string name() const override { return "recording"; }
@@ -199,6 +200,8 @@ class ScanRecordingSegmenter final : public MotionSegmenter {
     c.next_points = ctx.next_scan ? ctx.next_scan->size() : 0;
     c.T_t_tm1 = ctx.T_t_tm1;
     c.T_t_t1 = ctx.T_t_t1;
+    c.T_world_t = ctx.T_world_t;
+    c.frame = ctx.frame;
     calls_->push_back(c);
     return {};
   }
@@ -220,6 +223,13 @@ TEST(Pipeline, GivesASegmenterThatAsksTheNeighbourScansAndTheirPoses) {
   for (size_t k = 0; k < calls.size(); ++k) {
     const size_t t = r.keyframes[k].frame;
     EXPECT_GT(calls[k].scan_points, 100000u);
+    EXPECT_EQ(calls[k].frame, std::optional<size_t>(t));
+    ASSERT_TRUE(calls[k].T_world_t) << "keyframe " << t;
+    if (k > 0) {  // the world poses of two keyframes agree with the truth's relative pose
+      const size_t s = r.keyframes[k - 1].frame;
+      const SE3 relative = calls[k - 1].T_world_t->inverse() * *calls[k].T_world_t;
+      EXPECT_LT(((velo(s).inverse() * velo(t)).inverse() * relative).translation().norm(), 0.3) << "keyframe " << t;
+    }
     if (t + 1 < seq.size()) EXPECT_GT(calls[k].next_points, 100000u) << "keyframe " << t;
     if (t == 0) {
       EXPECT_EQ(calls[k].previous_points, 0u);

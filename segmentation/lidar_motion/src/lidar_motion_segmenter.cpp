@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 namespace riw::lidar_motion {
 
@@ -59,7 +60,35 @@ SE3 neighbourPose(const NeighbourImage& neighbour, const std::vector<Eigen::Vect
   return (best ? best->T_target_source : initial).inverse();
 }
 
+bool parseBool(const std::string& key, const std::string& value) {
+  if (value != "true" && value != "false")
+    throw Error("lidar-motion segmenter option '" + key + "': expected true or false, got '" + value + "'");
+  return value == "true";
+}
+
+/// "3,6,10" -> {3, 6, 10}; "none" -> {}.
+std::vector<int> parseOffsets(const std::string& key, const std::string& value) {
+  std::vector<int> offsets;
+  if (value == "none") return offsets;
+  std::stringstream items(value);
+  std::string item;
+  while (std::getline(items, item, ',')) {
+    const size_t n = parseCount(key, item);
+    if (n < 2 || n > 100)
+      throw Error("lidar-motion segmenter option '" + key + "': offsets are 2..100 frames (1 is t-1 itself), got '" + item + "'");
+    offsets.push_back(static_cast<int>(n));
+  }
+  if (offsets.empty()) throw Error("lidar-motion segmenter option '" + key + "': expected offsets like 3,6,10 or none");
+  return offsets;
+}
+
 }  // namespace
+
+ScanMotionConfig LidarMotionSegmenterConfig::onlineMotionConfig() {
+  ScanMotionConfig c;
+  c.shift_test = true;
+  return c;
+}
 
 LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& options) {
   LidarMotionSegmenterConfig c;
@@ -83,9 +112,13 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
     } else if (key == "see_through_margin") {
       c.motion.see_through_margin = parseNumber(key, value);
     } else if (key == "image_masks") {
-      if (value != "true" && value != "false")
-        throw Error("lidar-motion segmenter option 'image_masks': expected true or false, got '" + value + "'");
-      c.image_masks = value == "true";
+      c.image_masks = parseBool(key, value);
+    } else if (key == "shift_test") {
+      c.motion.shift_test = parseBool(key, value);
+    } else if (key == "far_icp_iterations") {
+      c.far_icp_iterations = static_cast<int>(parseCount(key, value));
+    } else if (key == "far_offsets") {
+      c.far_offsets = parseOffsets(key, value);
     } else if (key == "mask_point_radius") {
       c.mask_point_radius = static_cast<int>(parseCount(key, value));
     }
@@ -126,23 +159,95 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     last_T_t_t1_ = T_t1_t.inverse();
     neighbours.push_back({ctx.next_scan, T_t1_t, 1.0, &image.ranges()});
   }
+  std::optional<SE3> T_tm1_t;
   if (ctx.previous_scan) {
     // Without a next scan the last motion is still the best guess for t-1 -> t.
     std::optional<SE3> previous_guess;
     if (predicted) previous_guess = predicted->inverse();
     NeighbourImage& image = previous_image_;
     image.reset(*ctx.previous_scan);
-    const SE3 T_tm1_t = neighbourPose(image, source, scan, target, ctx.T_t_tm1, previous_guess, config_);
-    if (!ctx.next_scan) last_T_t_t1_ = T_tm1_t;
-    neighbours.push_back({ctx.previous_scan, T_tm1_t, -1.0, &image.ranges()});
+    T_tm1_t = neighbourPose(image, source, scan, target, ctx.T_t_tm1, previous_guess, config_);
+    if (!ctx.next_scan) last_T_t_t1_ = *T_tm1_t;
+    neighbours.push_back({ctx.previous_scan, *T_tm1_t, -1.0, &image.ranges()});
+  }
+  const std::optional<SE3> T_world_t = worldPose(ctx, T_tm1_t);
+  if (T_world_t) {
+    using Refine = LidarMotionSegmenterConfig::Refine;
+    const bool refine = config_.refine_poses == Refine::kAlways || (config_.refine_poses == Refine::kAuto && !ctx.T_world_t);
+    for (const NeighbourScan& n : farNeighbours(*ctx.frame, *T_world_t, refine ? source : std::vector<Eigen::Vector3f>{}))
+      neighbours.push_back(n);
   }
   const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
+  if (T_world_t) keep(*ctx.frame, *T_world_t, scan);
   InstanceMasks masks;
   if (config_.image_masks && ctx.calib && !image_t.empty())
     masks = clusterMasks(scan, motion, *ctx.calib, image_t.size(), config_);
   else if (!image_t.empty()) masks.ids = cv::Mat::zeros(image_t.size(), CV_16UC1);
   masks.moving_points = motion.moving;
   return masks;
+}
+
+std::optional<SE3> LidarMotionSegmenter::worldPose(const SegmentationContext& ctx, const std::optional<SE3>& T_tm1_t) {
+  if (!ctx.frame || config_.far_offsets.empty()) return std::nullopt;
+  const size_t t = *ctx.frame;
+  const auto forget = [this] {
+    for (PastKeyframe& k : past_)
+      if (k.image) spare_images_.push_back(std::move(k.image));
+    past_.clear();
+  };
+  if (!past_.empty() && past_.back().frame >= t) forget();  // another sequence, or frames out of order
+  if (ctx.T_world_t) return ctx.T_world_t;
+  if (!past_.empty() && past_.back().frame + 1 == t && T_tm1_t) return past_.back().T_world * *T_tm1_t;
+  forget();  // a gap the segmenter cannot chain over: a new world starts at frame t
+  return SE3();
+}
+
+std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const SE3& T_world_t,
+                                                               const std::vector<Eigen::Vector3f>& source) {
+  std::vector<NeighbourScan> far;
+  std::vector<const PastKeyframe*> used;
+
+  for (int offset : config_.far_offsets) {
+    PastKeyframe* best = nullptr;
+    long best_gap = config_.far_tolerance + 1;
+    for (PastKeyframe& k : past_) {
+      if (k.frame + 1 >= t || std::find(used.begin(), used.end(), &k) != used.end()) continue;  // t-1 is near
+      const long gap = std::labs(static_cast<long>(t - k.frame) - offset);
+      if (gap < best_gap) best_gap = gap, best = &k;
+    }
+    if (!best) continue;
+    used.push_back(best);
+    if (!best->image) {
+      if (spare_images_.empty()) {
+        ProjectiveAlignmentConfig far_config = config_.projective;
+        far_config.max_iterations = config_.far_icp_iterations;
+        best->image = std::make_unique<NeighbourImage>(config_.motion.range_image, far_config);
+      } else {
+        best->image = std::move(spare_images_.back());
+        spare_images_.pop_back();
+      }
+      best->image->reset(*best->scan);
+    }
+    SE3 T_k_t = best->T_world.inverse() * T_world_t;
+    if (!source.empty() && config_.far_icp_iterations > 0) {
+      const ScanAlignment a = alignToImage(source, *best->image, T_k_t, config_.alignment);
+      if (a.ok) T_k_t = a.T_target_source;
+    }
+    if (!best->index && config_.motion.shift_test) best->index = std::make_unique<ColumnIndex>(*best->scan);
+    far.push_back({best->scan.get(), T_k_t, -static_cast<double>(t - best->frame), &best->image->ranges(), best->index.get()});
+  }
+  return far;
+}
+
+void LidarMotionSegmenter::keep(size_t t, const SE3& T_world_t, const PointCloud& scan) {
+  auto copy = std::make_shared<PointCloud>();
+  copy->xyz = scan.xyz;  // the tests read positions only
+  past_.push_back({t, T_world_t, std::move(copy), nullptr, nullptr});
+  const int oldest = *std::max_element(config_.far_offsets.begin(), config_.far_offsets.end()) + config_.far_tolerance;
+  while (past_.front().frame + static_cast<size_t>(oldest) < t) {
+    if (past_.front().image) spare_images_.push_back(std::move(past_.front().image));
+    past_.pop_front();
+  }
 }
 
 InstanceMasks clusterMasks(const PointCloud& scan, const ScanMotion& motion, const KittiCalibration& calib, cv::Size size,

@@ -75,10 +75,11 @@ std::optional<double> movingShare(const PointCloud& scan, const std::vector<uint
 /// when the first cluster needs it (most scans have no car-sized cluster left for this test).
 class ShiftNeighbours {
  public:
-  ShiftNeighbours(const std::vector<NeighbourScan>& neighbours, bool enabled) {
+  ShiftNeighbours(const std::vector<NeighbourScan>& neighbours, bool enabled, size_t min_fits) {
     if (!enabled) return;
     for (const NeighbourScan& n : neighbours)
       if (n.scan && !n.scan->empty() && n.dt != 0) scans_.push_back(&n);
+    if (scans_.size() < min_fits) scans_.clear();  // too few to agree: spare the fits
     std::stable_sort(scans_.begin(), scans_.end(),
                      [](const NeighbourScan* a, const NeighbourScan* b) { return std::abs(a->dt) < std::abs(b->dt); });
     indices_.resize(scans_.size());
@@ -87,6 +88,7 @@ class ShiftNeighbours {
   size_t size() const { return scans_.size(); }
   const NeighbourScan& scan(size_t k) const { return *scans_[k]; }
   const ColumnIndex& index(size_t k) {
+    if (scans_[k]->index) return *scans_[k]->index;
     if (!indices_[k]) indices_[k].emplace(*scans_[k]->scan);
     return *indices_[k];
   }
@@ -101,6 +103,13 @@ class ShiftNeighbours {
 bool shiftsAtOneVelocity(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, ShiftNeighbours& n,
                          const ClusterShiftConfig& config) {
   if (cluster.size() < config.min_cluster_points) return false;
+  // Most clusters are static (parked cars, bushes, posts): when the farthest neighbour in time
+  // finds one, from no shift, less than min_displacement - residual_tolerance away, no velocity
+  // through it reaches min_displacement within the tolerance. One fit instead of one per neighbour.
+  const NeighbourScan& farthest = n.scan(n.size() - 1);
+  const ShiftFit probe = fitClusterShift(scan_t, cluster, *farthest.scan, n.index(n.size() - 1), farthest.T_other_t,
+                                         Eigen::Vector2f::Zero(), config);
+  if (probe.converged && probe.shift.norm() < config.min_displacement - config.residual_tolerance) return false;
   std::vector<std::pair<double, Eigen::Vector2f>> shifts;
   for (size_t k = 0; k < n.size(); ++k) {
     const NeighbourScan& other = n.scan(k);
@@ -140,7 +149,7 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
     else if (votes > 0)
       evidence[i] = Evidence::kConsistent;
   }
-  ShiftNeighbours shift_neighbours(neighbours, config.shift_test);
+  ShiftNeighbours shift_neighbours(neighbours, config.shift_test, config.shift.min_agreeing_fits);
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
     if (const auto share = movingShare(scan_t, cluster, evidence, config)) {

@@ -109,6 +109,8 @@ void AsyncSegmenter::workerLoop() {
       ctx.next_scan = req.next_scan.get();
       ctx.T_t_tm1 = req.T_t_tm1;
       ctx.T_t_t1 = req.T_t_t1;
+      ctx.frame = req.keyframe_id;
+      ctx.T_world_t = req.T_world_t;
       res.masks = segmenter_->segment(req.image_t, req.image_t1, ctx);
     } catch (const std::exception& e) {
       res.error = e.what();

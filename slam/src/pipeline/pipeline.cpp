@@ -330,6 +330,7 @@ struct Pipeline::Impl {
     if (segmenterNeedsScans()) {
       req.previous_scan = p.previous_scan;
       req.T_t_tm1 = p.T_t_tm1;
+      req.T_world_t = p.T_world_velo;
       if (next_scan) {
         req.next_scan = std::make_shared<const PointCloud>(*next_scan);
         // Frame t+1 is not tracked yet: constant velocity from the frame before t.
@@ -450,6 +451,7 @@ struct Pipeline::Impl {
     p.frame = f.index;
     p.image = f.image;
     p.gt_mask = f.gt_moving_mask;
+    if (segmenterNeedsScans()) p.T_world_velo = T_world_cam * T_cam2_velo;
     if (segmenterNeedsScans() && last_scan && last_scan_frame && graph.hasPose(*last_scan_frame)) {
       p.previous_scan = last_scan;
       p.T_t_tm1 = (T_world_cam * T_cam2_velo).inverse() * graph.pose(*last_scan_frame);

@@ -5,12 +5,16 @@
 // pose and the see-through test, detectMovingClusters finds the car-sized
 // clusters the neighbours see through, and the result is both per-point flags for the scan
 // (the dynamic filter removes them in and out of the camera's view) and instance masks of
-// image_2 (the clusters' points projected and made dense).
+// image_2 (the clusters' points projected and made dense). Earlier keyframes the segmenter kept
+// join as far neighbours: a car in a jam or one creeping moves a few cm between two scans, too
+// little to see through, but a second later it has left, and over several time offsets its
+// shift fits one velocity (the cluster-shift test, as autolabel has it offline).
 #include <riw/lidar_motion/projective_alignment.hpp>
 #include <riw/lidar_motion/scan_alignment.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
 #include <riw/segmentation/motion_segmenter.hpp>
 
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -18,7 +22,7 @@
 namespace riw::lidar_motion {
 
 struct LidarMotionSegmenterConfig {
-  ScanMotionConfig motion;
+  ScanMotionConfig motion = onlineMotionConfig();
   ScanAlignmentConfig alignment;
   ProjectiveAlignmentConfig projective;  // the ICP's pairing in the neighbours' range images
   // ICP of scan t to a neighbour: kAuto only when the context brings no pose of it, kAlways
@@ -32,11 +36,22 @@ struct LidarMotionSegmenterConfig {
   int mask_closing = 9;        // px, closing kernel that fills between the rows
   size_t min_mask_points = 10; // projected points a cluster needs for an image mask
   bool image_masks = true;     // false: point flags only (the LiDAR's removal, no visual exclusion)
+  // Far neighbours: for each offset (frames back), the kept earlier keyframe nearest to t - offset
+  // within far_tolerance frames, at the caller's world poses (SegmentationContext::T_world_t;
+  // without them the segmenter chains its own t-1 -> t estimates over consecutive frames),
+  // refined like the near ones. Empty: the two-scan test only.
+  std::vector<int> far_offsets = {3, 6, 10};
+  int far_tolerance = 2;
+  int far_icp_iterations = 3;  // from the world poses, which are closer than a constant-velocity guess
+
+  /// ScanMotionConfig's defaults with the cluster-shift test on (it runs once the far neighbours
+  /// give it min_agreeing_fits time offsets).
+  static ScanMotionConfig onlineMotionConfig();
 };
 
 /// Options: refine_poses=auto|always|never, max_range=M, min_flagged_share=S, min_flagged_points=N,
 /// min_height=M, min_cluster_points=N, see_through_margin=M, mask_point_radius=PX,
-/// image_masks=true|false; other keys are ignored (compare passes options to every segmenter).
+/// image_masks=true|false, far_offsets=3,6,10|none, shift_test=true|false; other keys are ignored (compare passes options to every segmenter).
 /// Throws riw::Error for a bad value.
 LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& options);
 
@@ -54,6 +69,23 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   std::optional<SE3> last_T_t_t1_;
   // The neighbours' range images, reused from keyframe to keyframe.
   NeighbourImage next_image_, previous_image_;
+  // Earlier keyframes (oldest first) for the far neighbours; their images are built on first use.
+  struct PastKeyframe {
+    size_t frame = 0;
+    SE3 T_world;
+    std::shared_ptr<const PointCloud> scan;
+    std::unique_ptr<NeighbourImage> image;
+    std::unique_ptr<ColumnIndex> index;
+  };
+  std::deque<PastKeyframe> past_;
+  std::vector<std::unique_ptr<NeighbourImage>> spare_images_;  // from evicted keyframes, reused
+
+  /// Frame t's world pose: the context's, else chained from the kept frame t-1; nullopt without
+  /// a frame index. Clears the kept keyframes when the frames do not follow them.
+  std::optional<SE3> worldPose(const SegmentationContext& ctx, const std::optional<SE3>& T_tm1_t);
+  /// The far neighbours of frame t at world pose T_world_t, their poses refined from `source`.
+  std::vector<NeighbourScan> farNeighbours(size_t t, const SE3& T_world_t, const std::vector<Eigen::Vector3f>& source);
+  void keep(size_t t, const SE3& T_world_t, const PointCloud& scan);
 };
 
 /// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,

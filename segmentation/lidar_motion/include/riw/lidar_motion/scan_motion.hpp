@@ -53,6 +53,9 @@ struct NeighbourScan {
   // The scan's range image (geometry of ScanMotionConfig::range_image) when the caller built it
   // already (the segmenter's ICP pairs points in it); null: seenThrough builds one.
   const slam::SphericalRangeImage* image = nullptr;
+  // Its column index for the cluster-shift test when the caller keeps one (the segmenter's
+  // earlier keyframes serve several keyframes); null: built when a cluster first needs it.
+  const ColumnIndex* index = nullptr;
 };
 
 struct ScanMotion {

@@ -24,6 +24,7 @@ struct PendingKeyframe {
   // The previous frame's scan and pose in this keyframe's frame, for a segmenter that needs them.
   std::shared_ptr<const PointCloud> previous_scan;
   std::optional<SE3> T_t_tm1;
+  std::optional<SE3> T_world_velo;     // its tracked pose, for a segmenter that keeps earlier keyframes
   std::optional<size_t> tracker_id;   // set when the keyframe entered the tracker before its masks
   bool tracked_before_masks = false;  // ... because the reference grew poor (kAsync), not as frame 0
   bool masks_late = false;            // kAsync: refined without masks after max_mask_lag frames
