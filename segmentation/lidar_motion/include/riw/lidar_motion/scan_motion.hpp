@@ -25,7 +25,9 @@ struct ScanMotionConfig {
   double cluster_tolerance = 0.5;        // m (voxel connectivity)
   size_t min_cluster_points = 30;
   double min_extent = 1.0, max_extent = 7.5;  // m, footprint diagonal of a car-sized cluster
-  double min_height = 0.5, max_height = 3.5;  // m (0.5: a car 30 m away behind a barrier shows its top half; kitti-mini 01 IoU 62.4 -> 65.9 %)
+  // m. A car 30-40 m away behind a barrier shows its top 0.3-0.8 m: kitti-mini 01 online IoU
+  // 69.3 % at 0.5, 77.1 % at 0.4 (05: 40 -> 90 false moving points, no false instance).
+  double min_height = 0.4, max_height = 3.5;
   double min_flagged_share = 0.3;        // seen through / (seen through + consistent) in a cluster
   size_t min_flagged_points = 10;
   // A cluster larger than a car is split: its seen-through points clustered at patch_tolerance,
