@@ -130,6 +130,7 @@ TEST(LidarMotionFarNeighbours, ParseTheirOptions) {
   EXPECT_EQ(lidarMotionConfigFromOptions({{"far_offsets", "4,8"}}).far_offsets, (std::vector<int>{4, 8}));
   EXPECT_FALSE(lidarMotionConfigFromOptions({{"shift_test", "false"}}).motion.shift_test);
   EXPECT_EQ(lidarMotionConfigFromOptions({{"far_icp_iterations", "0"}}).far_icp_iterations, 0);
+  EXPECT_EQ(lidarMotionConfigFromOptions({{"icp_iterations", "4"}}).projective.max_iterations, 4);
   EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"far_offsets", "1,5"}}); }).find("2..100 frames"),
             std::string::npos);
   EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"far_offsets", "3,x"}}); }).find("not a number: 'x'"),

@@ -115,6 +115,8 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
       c.image_masks = parseBool(key, value);
     } else if (key == "shift_test") {
       c.motion.shift_test = parseBool(key, value);
+    } else if (key == "icp_iterations") {
+      c.projective.max_iterations = static_cast<int>(parseCount(key, value));
     } else if (key == "far_icp_iterations") {
       c.far_icp_iterations = static_cast<int>(parseCount(key, value));
     } else if (key == "far_offsets") {
