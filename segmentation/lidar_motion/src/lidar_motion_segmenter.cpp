@@ -211,11 +211,11 @@ std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const S
 
   for (int offset : config_.far_offsets) {
     PastKeyframe* best = nullptr;
-    long best_gap = config_.far_tolerance + 1;
+    long best_gap = config_.far_tolerance;
     for (PastKeyframe& k : past_) {
       if (k.frame + 1 >= t || std::find(used.begin(), used.end(), &k) != used.end()) continue;  // t-1 is near
       const long gap = std::labs(static_cast<long>(t - k.frame) - offset);
-      if (gap < best_gap) best_gap = gap, best = &k;
+      if (gap <= best_gap) best_gap = gap, best = &k;  // a tie goes to the newer keyframe, leaving the older for a larger offset
     }
     if (!best) continue;
     used.push_back(best);
