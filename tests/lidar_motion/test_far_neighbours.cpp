@@ -137,6 +137,8 @@ TEST(LidarMotionFarNeighbours, ParseTheirOptions) {
             std::string::npos);
   EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"shift_test", "maybe"}}); }).find("true or false"),
             std::string::npos);
+  EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"icp_iterations", "1000"}}); }).find("at most 100"),
+            std::string::npos);
 }
 
 }  // namespace

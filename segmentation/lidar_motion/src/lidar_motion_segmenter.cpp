@@ -32,6 +32,12 @@ size_t parseCount(const std::string& key, const std::string& value) {
   return static_cast<size_t>(v);
 }
 
+int parseIterations(const std::string& key, const std::string& value) {
+  const size_t n = parseCount(key, value);
+  if (n > 100) throw Error("lidar-motion segmenter option '" + key + "': at most 100 iterations, got '" + value + "'");
+  return static_cast<int>(n);
+}
+
 /// T_neighbour_t: the context's pose, else a fallback, refined against the neighbour's image when
 /// configured (projective ICP, projective_alignment.hpp). Without any prediction (the first
 /// frames) the k-d tree ICP starts from motions along the driving axis too, as far as a car
@@ -116,9 +122,9 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
     } else if (key == "shift_test") {
       c.motion.shift_test = parseBool(key, value);
     } else if (key == "icp_iterations") {
-      c.projective.max_iterations = static_cast<int>(parseCount(key, value));
+      c.projective.max_iterations = parseIterations(key, value);
     } else if (key == "far_icp_iterations") {
-      c.far_icp_iterations = static_cast<int>(parseCount(key, value));
+      c.far_icp_iterations = parseIterations(key, value);
     } else if (key == "far_offsets") {
       c.far_offsets = parseOffsets(key, value);
     } else if (key == "mask_point_radius") {
@@ -208,14 +214,14 @@ std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const S
                                                                const std::vector<Eigen::Vector3f>& source) {
   std::vector<NeighbourScan> far;
   std::vector<const PastKeyframe*> used;
-
   for (int offset : config_.far_offsets) {
     PastKeyframe* best = nullptr;
     long best_gap = config_.far_tolerance;
+    // Oldest first, so a tie goes to the newer keyframe and leaves the older for a larger offset.
     for (PastKeyframe& k : past_) {
       if (k.frame + 1 >= t || std::find(used.begin(), used.end(), &k) != used.end()) continue;  // t-1 is near
       const long gap = std::labs(static_cast<long>(t - k.frame) - offset);
-      if (gap <= best_gap) best_gap = gap, best = &k;  // a tie goes to the newer keyframe, leaving the older for a larger offset
+      if (gap <= best_gap) best_gap = gap, best = &k;
     }
     if (!best) continue;
     used.push_back(best);
