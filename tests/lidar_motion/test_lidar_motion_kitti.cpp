@@ -113,7 +113,9 @@ TEST(LidarMotionKitti, AutolabelWithBothTimeDirections) {
                 100.0 * c.iou(), c.true_positives, c.false_positives, c.false_negatives);
     // Measured: 01 73.0 % (FP 236), 05 62.9 % (FP 12); limits at 1/1.5.
     EXPECT_GE(c.iou(), name == "01" ? 0.48 : 0.42) << name;
-    if (name == "05") EXPECT_LE(c.false_positives, 100u);
+    if (name == "05") {
+      EXPECT_LE(c.false_positives, 100u);
+    }
   }
 }
 
