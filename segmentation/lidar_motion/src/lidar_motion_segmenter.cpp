@@ -182,8 +182,7 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
   if (T_world_t) {
     using Refine = LidarMotionSegmenterConfig::Refine;
     const bool refine = config_.refine_poses == Refine::kAlways || (config_.refine_poses == Refine::kAuto && !ctx.T_world_t);
-    for (const NeighbourScan& n : farNeighbours(*ctx.frame, *T_world_t, refine ? source : std::vector<Eigen::Vector3f>{}))
-      neighbours.push_back(n);
+    for (const NeighbourScan& n : farNeighbours(*ctx.frame, *T_world_t, source, refine)) neighbours.push_back(n);
   }
   const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
   if (T_world_t) keep(*ctx.frame, *T_world_t, scan);
@@ -199,9 +198,7 @@ std::optional<SE3> LidarMotionSegmenter::worldPose(const SegmentationContext& ct
   if (!ctx.frame || config_.far_offsets.empty()) return std::nullopt;
   const size_t t = *ctx.frame;
   const auto forget = [this] {
-    for (PastKeyframe& k : past_)
-      if (k.image) spare_images_.push_back(std::move(k.image));
-    past_.clear();
+    while (!past_.empty()) dropOldest();
   };
   if (!past_.empty() && past_.back().frame >= t) forget();  // another sequence, or frames out of order
   if (ctx.T_world_t) return ctx.T_world_t;
@@ -211,7 +208,7 @@ std::optional<SE3> LidarMotionSegmenter::worldPose(const SegmentationContext& ct
 }
 
 std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const SE3& T_world_t,
-                                                               const std::vector<Eigen::Vector3f>& source) {
+                                                               const std::vector<Eigen::Vector3f>& source, bool refine) {
   std::vector<NeighbourScan> far;
   std::vector<const PastKeyframe*> used;
   for (int offset : config_.far_offsets) {
@@ -234,28 +231,31 @@ std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const S
         best->image = std::move(spare_images_.back());
         spare_images_.pop_back();
       }
-      best->image->reset(*best->scan);
+      best->image->reset(best->scan);
     }
     SE3 T_k_t = best->T_world.inverse() * T_world_t;
-    if (!source.empty() && config_.far_icp_iterations > 0) {
+    if (refine && !source.empty() && config_.far_icp_iterations > 0) {
       const ScanAlignment a = alignToImage(source, *best->image, T_k_t, config_.alignment);
       if (a.ok) T_k_t = a.T_target_source;
     }
-    if (!best->index && config_.motion.shift_test) best->index = std::make_unique<ColumnIndex>(*best->scan);
-    far.push_back({best->scan.get(), T_k_t, -static_cast<double>(t - best->frame), &best->image->ranges(), best->index.get()});
+    if (!best->index && config_.motion.shift_test) best->index = std::make_unique<ColumnIndex>(best->scan);
+    far.push_back({&best->scan, T_k_t, -static_cast<double>(t - best->frame), &best->image->ranges(), best->index.get()});
   }
   return far;
 }
 
 void LidarMotionSegmenter::keep(size_t t, const SE3& T_world_t, const PointCloud& scan) {
-  auto copy = std::make_shared<PointCloud>();
-  copy->xyz = scan.xyz;  // the tests read positions only
-  past_.push_back({t, T_world_t, std::move(copy), nullptr, nullptr});
+  PastKeyframe& kept = past_.emplace_back();
+  kept.frame = t;
+  kept.T_world = T_world_t;
+  kept.scan.xyz = scan.xyz;  // the tests read positions only
   const int oldest = *std::max_element(config_.far_offsets.begin(), config_.far_offsets.end()) + config_.far_tolerance;
-  while (past_.front().frame + static_cast<size_t>(oldest) < t) {
-    if (past_.front().image) spare_images_.push_back(std::move(past_.front().image));
-    past_.pop_front();
-  }
+  while (past_.front().frame + static_cast<size_t>(oldest) < t) dropOldest();
+}
+
+void LidarMotionSegmenter::dropOldest() {
+  if (past_.front().image) spare_images_.push_back(std::move(past_.front().image));
+  past_.pop_front();
 }
 
 InstanceMasks clusterMasks(const PointCloud& scan, const ScanMotion& motion, const KittiCalibration& calib, cv::Size size,

@@ -71,10 +71,11 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   // The neighbours' range images, reused from keyframe to keyframe.
   NeighbourImage next_image_, previous_image_;
   // Earlier keyframes (oldest first) for the far neighbours; their images are built on first use.
+  // A deque keeps each one's scan where its image points to while keyframes come and go.
   struct PastKeyframe {
     size_t frame = 0;
     SE3 T_world;
-    std::shared_ptr<const PointCloud> scan;
+    PointCloud scan;  // positions only
     std::unique_ptr<NeighbourImage> image;
     std::unique_ptr<ColumnIndex> index;
   };
@@ -84,9 +85,13 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   /// Frame t's world pose: the context's, else chained from the kept frame t-1; nullopt without
   /// a frame index. Clears the kept keyframes when the frames do not follow them.
   std::optional<SE3> worldPose(const SegmentationContext& ctx, const std::optional<SE3>& T_tm1_t);
-  /// The far neighbours of frame t at world pose T_world_t, their poses refined from `source`.
-  std::vector<NeighbourScan> farNeighbours(size_t t, const SE3& T_world_t, const std::vector<Eigen::Vector3f>& source);
+  /// The far neighbours of frame t at world pose T_world_t, their poses refined from `source`
+  /// when `refine`.
+  std::vector<NeighbourScan> farNeighbours(size_t t, const SE3& T_world_t, const std::vector<Eigen::Vector3f>& source,
+                                           bool refine);
   void keep(size_t t, const SE3& T_world_t, const PointCloud& scan);
+  /// Drops the oldest kept keyframe; its image buffers go to the spares.
+  void dropOldest();
 };
 
 /// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,
