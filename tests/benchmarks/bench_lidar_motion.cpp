@@ -1,15 +1,16 @@
 // The LiDAR motion test per keyframe on real scans (kitti-mini 01, frame 4 with frames 3 and 5,
 // ground-truth poses), on one core: ground classification, two range images, clustering
 // (BM_LidarMotion_Keyframe); the whole `lidar-motion` segmenter from constant-velocity
-// predictions, each refined by projective ICP in the neighbour's range image (refine_poses=always),
-// plus the image masks
-// (BM_LidarMotionSegmenter_Keyframe, the pipeline's case, no earlier keyframes); frame 8 after
-// frames 0-7, so with its three far neighbours (frames 5, 2, 0) at ground-truth world poses, each
-// refined too (..._WithFarNeighbours/shift:1/refine:1/far:3, the steady state of a sequence;
-// the other arguments take the shift test, the ICP or far neighbours away); the same without poses, ICP from its
-// last estimate (..._KeyframeWithoutPoses); one k-d tree ICP alone at several settings
-// (BM_ScanAlignment/source voxel cm/target voxel cm/iterations, the first frame's case); one
-// projective ICP with its range image (BM_ProjectiveAlignment/iterations).
+// predictions, each refined by projective ICP in the neighbour's range image
+// (refine_poses=always), plus the image masks (BM_LidarMotionSegmenter_Keyframe, no earlier
+// keyframes); frame 8 after frames 0-7, so with its three far neighbours (frames 5, 2, 0) at
+// ground-truth world poses, each refined too, the kept scans' images reused
+// (..._WithFarNeighbours/shift:1/refine:1/far:3/every:1, the steady state of a sequence; the
+// other arguments take the shift test, the ICP or far neighbours away, or space the keyframes);
+// the same without poses, ICP from its last estimate (..._KeyframeWithoutPoses); one k-d tree
+// ICP alone at several settings (BM_ScanAlignment/source voxel cm/target voxel cm/iterations,
+// the first frame's case); one projective ICP with its range image
+// (BM_ProjectiveAlignment/iterations).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
@@ -130,30 +131,34 @@ void BM_LidarMotionSegmenter_KeyframeWithFarNeighbours(benchmark::State& state) 
   };
   size_t instances = 0;
   // Args: shift test on/off, ICP refinement on/off (off: the given poses), far neighbours used
-  // (the first 1-3 of the default offsets 3, 6, 10).
+  // (the first 1-3 of the default offsets 3, 6, 10), keyframe spacing (1: every frame, as
+  // segment-eval runs, so t-1's image and pose come from keyframe t-1; 2: every other frame, as
+  // the pipeline spaces them, so neither does and the far neighbours are frames 6, 2, 0).
   lidar_motion::LidarMotionSegmenterConfig config;
   config.motion.shift_test = state.range(0) != 0;
   if (state.range(1) == 0) config.refine_poses = lidar_motion::LidarMotionSegmenterConfig::Refine::kAuto;
   config.far_offsets.resize(static_cast<size_t>(std::clamp<int64_t>(state.range(2), 1, 3)));
+  const auto every = static_cast<size_t>(std::clamp<int64_t>(state.range(3), 1, 2));
   // One segmenter throughout: restarting at frame 0 recycles the kept keyframes' image buffers,
   // as evicting old keyframes does on a long sequence (fresh 3.4 MB buffers fault their pages in).
   lidar_motion::LidarMotionSegmenter segmenter(config);
   for (auto _ : state) {
     state.PauseTiming();
-    for (size_t t = 0; t < 8; ++t) segmenter.segment(image, image, context(t));
+    for (size_t t = 0; t < 8; t += every) segmenter.segment(image, image, context(t));
     state.ResumeTiming();
     instances = segmenter.segment(image, image, context(8)).scores.size();
   }
   state.counters["instances"] = static_cast<double>(instances);
 }
 BENCHMARK(BM_LidarMotionSegmenter_KeyframeWithFarNeighbours)
-    ->ArgNames({"shift", "refine", "far"})
-    ->Args({1, 1, 3})  // the defaults
-    ->Args({0, 1, 3})
-    ->Args({1, 0, 3})
-    ->Args({0, 0, 3})
-    ->Args({1, 1, 1})
-    ->Args({1, 1, 2})
+    ->ArgNames({"shift", "refine", "far", "every"})
+    ->Args({1, 1, 3, 1})  // the defaults
+    ->Args({0, 1, 3, 1})
+    ->Args({1, 0, 3, 1})
+    ->Args({0, 0, 3, 1})
+    ->Args({1, 1, 1, 1})
+    ->Args({1, 1, 2, 1})
+    ->Args({1, 1, 3, 2})
     ->Unit(benchmark::kMillisecond);
 
 /// Without poses in the context (segment-eval without --poses): two ICP refinements from the

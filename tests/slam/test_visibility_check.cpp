@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "box_scene.hpp"
 
 #include <cmath>
@@ -60,6 +62,40 @@ TEST(RangeImage, KeepsTheNearestReturnAndLooksAroundThePixel) {
   EXPECT_FALSE(image.project({1.f, 0.f, 1.f}));  // 45 deg up: outside the elevation span
   for (float a = -3.14f; a < 3.14f; a += 0.01f)
     EXPECT_NEAR(fastAtan2(std::sin(a), std::cos(a)), a, 2e-5f) << a;
+}
+
+TEST(RangeImage, ItsMinFilteredImageHoldsEachWindowsNearestReturn) {
+  // Random returns over every direction, a quarter of the pixels left empty, and a cluster at
+  // the azimuth seam (column 0 and the last column are neighbours).
+  SphericalRangeImage image;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> azimuth(-3.14159f, 3.14159f), elevation(-0.43f, 0.05f), range(2.f, 80.f);
+  for (int i = 0; i < 90000; ++i) {
+    const float a = azimuth(rng), e = elevation(rng), r = range(rng);
+    image.add({r * std::cos(e) * std::cos(a), r * std::cos(e) * std::sin(a), r * std::sin(e)});
+  }
+  // Nearer than any random return, in the last column: column 0 sees it through the seam.
+  const Eigen::Vector3f seam_point(-1.5f * std::cos(0.0005f), 1.5f * std::sin(0.0005f), 0.f);
+  image.add(seam_point);
+  size_t empty = 0;
+  for (int half : {0, 1, 2}) {
+    const SphericalRangeImage nearest = image.minFiltered(half);
+    for (int r = 0; r < image.height(); ++r)
+      for (int c = 0; c < image.width(); ++c) {
+        const auto expected = image.minRangeAround(r, c, half);
+        const auto got = nearest.rangeAt(r, c);
+        ASSERT_EQ(expected.has_value(), got.has_value()) << half << " " << r << " " << c;
+        if (expected) ASSERT_FLOAT_EQ(*got, *expected) << half << " " << r << " " << c;
+        empty += half == 0 && !got;
+      }
+  }
+  EXPECT_GT(empty, 10000u);  // the test covers empty pixels
+  const auto seam = image.project(seam_point);
+  ASSERT_TRUE(seam);
+  ASSERT_EQ(seam->col, image.width() - 1);
+  EXPECT_NEAR(*image.minFiltered(1).rangeAt(seam->row, 0), 1.5f, 0.01f);
+  const auto own = image.rangeAt(seam->row, 0);
+  EXPECT_TRUE(!own || *own > 1.6f);  // column 0 itself holds a farther return or none
 }
 
 TEST(VisibilityCheck, MovedAndAppearingBoxesAreRemovedTheStaticSceneIsKept) {

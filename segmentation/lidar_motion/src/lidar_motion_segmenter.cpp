@@ -138,7 +138,8 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
 LidarMotionSegmenter::LidarMotionSegmenter(LidarMotionSegmenterConfig config)
     : config_(std::move(config)),
       next_image_(config_.motion.range_image, config_.projective),
-      previous_image_(config_.motion.range_image, config_.projective) {}
+      previous_image_(config_.motion.range_image, config_.projective),
+      store_(config_.motion.range_image, config_.projective) {}
 
 SegmenterNeeds LidarMotionSegmenter::needs() const {
   SegmenterNeeds n;
@@ -146,11 +147,23 @@ SegmenterNeeds LidarMotionSegmenter::needs() const {
   return n;
 }
 
+bool LidarMotionSegmenter::refines(const std::optional<SE3>& given) const {
+  using Refine = LidarMotionSegmenterConfig::Refine;
+  return config_.refine_poses == Refine::kAlways || (config_.refine_poses == Refine::kAuto && !given);
+}
+
 InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Mat&, const SegmentationContext& ctx) {
   if (!ctx.scan) throw Error("lidar-motion segmenter: the context has no scan of frame t");
   if (!ctx.next_scan && !ctx.previous_scan)
     throw Error("lidar-motion segmenter: the context has neither neighbour scan (frames t-1, t+1)");
   const PointCloud& scan = *ctx.scan;
+  // With a frame index the scans are kept (scan_store.hpp); without one, each call builds its own.
+  ScanStore::Entry* self = nullptr;
+  if (ctx.frame) {
+    if (last_frame_ && *last_frame_ >= *ctx.frame) store_.clear();  // another pass, or frames out of order
+    last_frame_ = ctx.frame;
+    self = &store_.hold(*ctx.frame, scan);
+  }
   std::vector<NeighbourScan> neighbours;
   // Each neighbour's range image serves its ICP and its see-through test; scan t's points are
   // the ICP's source (none needed when no pose is refined).
@@ -161,31 +174,39 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
   std::optional<AlignmentTarget> target;  // built when a neighbour has no predicted pose
   const std::optional<SE3> predicted = last_T_t_t1_;
   if (ctx.next_scan) {
-    NeighbourImage& image = next_image_;
-    image.reset(*ctx.next_scan);
-    const SE3 T_t1_t = neighbourPose(image, source, scan, target, ctx.T_t_t1, predicted, config_);
+    NeighbourImage* image = &next_image_;
+    ScanStore::Entry* next = ctx.frame ? &store_.hold(*ctx.frame + 1, *ctx.next_scan) : nullptr;
+    if (next) image = &store_.image(*next);
+    else next_image_.reset(*ctx.next_scan);
+    const SE3 T_t1_t = neighbourPose(*image, source, scan, target, ctx.T_t_t1, predicted, config_);
     last_T_t_t1_ = T_t1_t.inverse();
-    neighbours.push_back({ctx.next_scan, T_t1_t, 1.0, &image.ranges()});
+    if (next && refines(ctx.T_t_t1)) next->T_this_previous = T_t1_t;  // keyframe t+1's previous pose
+    neighbours.push_back({&image->scan(), T_t1_t, 1.0, &image->ranges(), &image->nearestRanges(config_.motion.min_filter_half_window),
+                          next ? &*next->index : nullptr});
   }
   std::optional<SE3> T_tm1_t;
   if (ctx.previous_scan) {
     // Without a next scan the last motion is still the best guess for t-1 -> t.
     std::optional<SE3> previous_guess;
     if (predicted) previous_guess = predicted->inverse();
-    NeighbourImage& image = previous_image_;
-    image.reset(*ctx.previous_scan);
-    T_tm1_t = neighbourPose(image, source, scan, target, ctx.T_t_tm1, previous_guess, config_);
+    NeighbourImage* image = &previous_image_;
+    bool kept = false;
+    ScanStore::Entry* previous = self && *ctx.frame > 0 ? &store_.hold(*ctx.frame - 1, *ctx.previous_scan, &kept) : nullptr;
+    if (previous) image = &store_.image(*previous);
+    else previous_image_.reset(*ctx.previous_scan);
+    // Keyframe t-1 refined the same relative pose against scan t's image: no second ICP.
+    if (kept && self->T_this_previous && refines(ctx.T_t_tm1)) T_tm1_t = self->T_this_previous->inverse();
+    else T_tm1_t = neighbourPose(*image, source, scan, target, ctx.T_t_tm1, previous_guess, config_);
     if (!ctx.next_scan) last_T_t_t1_ = *T_tm1_t;
-    neighbours.push_back({ctx.previous_scan, *T_tm1_t, -1.0, &image.ranges()});
+    neighbours.push_back({&image->scan(), *T_tm1_t, -1.0, &image->ranges(),
+                          &image->nearestRanges(config_.motion.min_filter_half_window), previous ? &*previous->index : nullptr});
   }
   const std::optional<SE3> T_world_t = worldPose(ctx, T_tm1_t);
-  if (T_world_t) {
-    using Refine = LidarMotionSegmenterConfig::Refine;
-    const bool refine = config_.refine_poses == Refine::kAlways || (config_.refine_poses == Refine::kAuto && !ctx.T_world_t);
-    for (const NeighbourScan& n : farNeighbours(*ctx.frame, *T_world_t, source, refine)) neighbours.push_back(n);
-  }
+  if (T_world_t)
+    for (const NeighbourScan& n : farNeighbours(*ctx.frame, *T_world_t, source, refines(ctx.T_world_t)))
+      neighbours.push_back(n);
   const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
-  if (T_world_t) keep(*ctx.frame, *T_world_t, scan);
+  if (self) retire(*ctx.frame, *self, T_world_t);
   InstanceMasks masks;
   if (config_.image_masks && ctx.calib && !image_t.empty())
     masks = clusterMasks(scan, motion, *ctx.calib, image_t.size(), config_);
@@ -196,66 +217,51 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
 
 std::optional<SE3> LidarMotionSegmenter::worldPose(const SegmentationContext& ctx, const std::optional<SE3>& T_tm1_t) {
   if (!ctx.frame || config_.far_offsets.empty()) return std::nullopt;
-  const size_t t = *ctx.frame;
-  const auto forget = [this] {
-    while (!past_.empty()) dropOldest();
-  };
-  if (!past_.empty() && past_.back().frame >= t) forget();  // another sequence, or frames out of order
   if (ctx.T_world_t) return ctx.T_world_t;
-  if (!past_.empty() && past_.back().frame + 1 == t && T_tm1_t) return past_.back().T_world * *T_tm1_t;
-  forget();  // a gap the segmenter cannot chain over: a new world starts at frame t
+  const size_t t = *ctx.frame;
+  const ScanStore::Entry* previous = t > 0 ? store_.find(t - 1) : nullptr;
+  if (previous && previous->T_world && T_tm1_t) return *previous->T_world * *T_tm1_t;
+  // A gap the segmenter cannot chain over: a new world starts at frame t.
+  for (auto& [frame, entry] : store_.entries()) entry.T_world.reset();
   return SE3();
 }
 
 std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const SE3& T_world_t,
                                                                const std::vector<Eigen::Vector3f>& source, bool refine) {
   std::vector<NeighbourScan> far;
-  std::vector<const PastKeyframe*> used;
+  std::vector<const ScanStore::Entry*> used;
   for (int offset : config_.far_offsets) {
-    PastKeyframe* best = nullptr;
+    ScanStore::Entry* best = nullptr;
+    size_t best_frame = 0;
     long best_gap = config_.far_tolerance;
     // Oldest first, so a tie goes to the newer keyframe and leaves the older for a larger offset.
-    for (PastKeyframe& k : past_) {
-      if (k.frame + 1 >= t || std::find(used.begin(), used.end(), &k) != used.end()) continue;  // t-1 is near
-      const long gap = std::labs(static_cast<long>(t - k.frame) - offset);
-      if (gap <= best_gap) best_gap = gap, best = &k;
+    for (auto& [frame, k] : store_.entries()) {
+      if (!k.T_world || frame + 1 >= t || std::find(used.begin(), used.end(), &k) != used.end()) continue;  // t-1 is near
+      const long gap = std::labs(static_cast<long>(t - frame) - offset);
+      if (gap <= best_gap) best_gap = gap, best = &k, best_frame = frame;
     }
     if (!best) continue;
     used.push_back(best);
-    if (!best->image) {
-      if (spare_images_.empty()) {
-        ProjectiveAlignmentConfig far_config = config_.projective;
-        far_config.max_iterations = config_.far_icp_iterations;
-        best->image = std::make_unique<NeighbourImage>(config_.motion.range_image, far_config);
-      } else {
-        best->image = std::move(spare_images_.back());
-        spare_images_.pop_back();
-      }
-      best->image->reset(best->scan);
-    }
-    SE3 T_k_t = best->T_world.inverse() * T_world_t;
+    const NeighbourImage& image = store_.image(*best);
+    SE3 T_k_t = best->T_world->inverse() * T_world_t;
     if (refine && !source.empty() && config_.far_icp_iterations > 0) {
-      const ScanAlignment a = alignToImage(source, *best->image, T_k_t, config_.alignment);
+      const ScanAlignment a = alignToImage(source, image, T_k_t, config_.alignment, config_.far_icp_iterations);
       if (a.ok) T_k_t = a.T_target_source;
     }
-    if (!best->index && config_.motion.shift_test) best->index = std::make_unique<ColumnIndex>(best->scan);
-    far.push_back({&best->scan, T_k_t, -static_cast<double>(t - best->frame), &best->image->ranges(), best->index.get()});
+    far.push_back({&best->scan, T_k_t, -static_cast<double>(t - best_frame), &image.ranges(),
+                   &image.nearestRanges(config_.motion.min_filter_half_window), &*best->index});
   }
   return far;
 }
 
-void LidarMotionSegmenter::keep(size_t t, const SE3& T_world_t, const PointCloud& scan) {
-  PastKeyframe& kept = past_.emplace_back();
-  kept.frame = t;
-  kept.T_world = T_world_t;
-  kept.scan.xyz = scan.xyz;  // the tests read positions only
-  const int oldest = *std::max_element(config_.far_offsets.begin(), config_.far_offsets.end()) + config_.far_tolerance;
-  while (past_.front().frame + static_cast<size_t>(oldest) < t) dropOldest();
-}
-
-void LidarMotionSegmenter::dropOldest() {
-  if (past_.front().image) spare_images_.push_back(std::move(past_.front().image));
-  past_.pop_front();
+void LidarMotionSegmenter::retire(size_t t, ScanStore::Entry& self, const std::optional<SE3>& T_world_t) {
+  if (T_world_t) self.T_world = T_world_t;
+  const size_t oldest = config_.far_offsets.empty()
+                            ? 0
+                            : static_cast<size_t>(*std::max_element(config_.far_offsets.begin(), config_.far_offsets.end()) +
+                                                  config_.far_tolerance);
+  // Frame t stays: keyframe t+1's previous scan.
+  if (t > oldest) store_.dropBefore(t - oldest);
 }
 
 InstanceMasks clusterMasks(const PointCloud& scan, const ScanMotion& motion, const KittiCalibration& calib, cv::Size size,
@@ -281,11 +287,17 @@ InstanceMasks clusterMasks(const PointCloud& scan, const ScanMotion& motion, con
       if (px.x >= 0 && px.y >= 0 && px.x < size.width && px.y < size.height) pixels.push_back(px);
     }
     if (pixels.size() < config.min_mask_points) continue;
-    cv::Mat canvas = cv::Mat::zeros(size, CV_8UC1);
-    for (const cv::Point& px : pixels) cv::circle(canvas, px, config.mask_point_radius, cv::Scalar(255), cv::FILLED);
+    // Drawn and closed in the cluster's box, padded so that the closing (a dilation, then an
+    // erosion, each reaching one kernel radius) gives what it gives on the whole image.
+    const cv::Rect box = cv::boundingRect(pixels);
+    const int pad = config.mask_point_radius + config.mask_closing + 1;
+    const cv::Rect roi = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) & cv::Rect({}, size);
+    cv::Mat canvas = cv::Mat::zeros(roi.size(), CV_8UC1);
+    for (const cv::Point& px : pixels)
+      cv::circle(canvas, px - roi.tl(), config.mask_point_radius, cv::Scalar(255), cv::FILLED);
     cv::morphologyEx(canvas, canvas, cv::MORPH_CLOSE, kernel);
     const auto id = static_cast<uint16_t>(c + 1);
-    masks.ids.setTo(cv::Scalar(id), canvas);
+    masks.ids(roi).setTo(cv::Scalar(id), canvas);
     masks.scores[id] = c < motion.scores.size() ? motion.scores[c] : 1.0f;
   }
   // A cluster drawn over entirely by nearer ones has no pixel left: drop its score.

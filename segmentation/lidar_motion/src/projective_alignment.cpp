@@ -28,11 +28,17 @@ void NeighbourImage::reset(const PointCloud& scan) {
     std::fill(fitted_.begin(), fitted_.end(), uint8_t{0});
   }
   scan_ = &scan;
+  nearest_.reset();
   for (const Eigen::Vector3f& p : scan.xyz) {
     if (!p.allFinite()) continue;
     const auto px = ranges_.project(p);
     if (px && ranges_.addAt(*px)) vertex_[ranges_.pixelId(px->row, px->col)] = p;
   }
+}
+
+const slam::SphericalRangeImage& NeighbourImage::nearestRanges(int half_window) const {
+  if (!nearest_ || nearest_->first != half_window) nearest_.emplace(half_window, ranges_.minFiltered(half_window));
+  return nearest_->second;
 }
 
 int64_t NeighbourImage::nearestAround(const Eigen::Vector3f& q, float max_sq_dist) const {
@@ -44,7 +50,9 @@ int64_t NeighbourImage::nearestAround(const Eigen::Vector3f& q, float max_sq_dis
   for (int r = std::max(0, px->row - config_.search_half_rows);
        r <= std::min(ranges_.height() - 1, px->row + config_.search_half_rows); ++r)
     for (int dc = -config_.search_half_cols; dc <= config_.search_half_cols; ++dc) {
-      const int c = (px->col + dc + w) % w;
+      int c = px->col + dc;  // the azimuth wraps (half windows are a few pixels)
+      if (c < 0) c += w;
+      else if (c >= w) c -= w;
       const size_t id = ranges_.pixelId(r, c);
       const float d2 = (vertex_[id] - q).squaredNorm();  // NaN for an empty pixel: never <=
       if (d2 <= best_sq) best_sq = d2, best = static_cast<int64_t>(id);
@@ -87,14 +95,14 @@ const Eigen::Vector3f& NeighbourImage::normal(int64_t pixel, double max_thicknes
 }
 
 ScanAlignment alignToImage(const std::vector<Eigen::Vector3f>& source, const NeighbourImage& target, const SE3& initial,
-                           const ScanAlignmentConfig& config) {
+                           const ScanAlignmentConfig& config, std::optional<int> iterations) {
   if (source.size() < config.min_matches) {
     ScanAlignment out;
     out.T_target_source = initial;
     return out;
   }
   ScanAlignmentConfig c = config;
-  c.max_iterations = target.config().max_iterations;
+  c.max_iterations = iterations.value_or(target.config().max_iterations);
   return iteratePointToPlane(initial, c, [&](const SE3& T, double gate, PointToPlaneSystem& system) {
     const float gate_sq = static_cast<float>(gate * gate);
     const Eigen::Matrix3f R = T.rotation().cast<float>();

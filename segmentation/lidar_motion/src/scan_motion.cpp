@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <optional>
 
@@ -24,7 +25,8 @@ std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<ui
     const Eigen::Vector3f q = R * scan_t.xyz[candidates[k]] + t;
     const auto pixel = image.project(q);
     if (!pixel) continue;
-    const auto nearest = image.minRangeAround(pixel->row, pixel->col, config.min_filter_half_window);
+    const auto nearest = other.nearest ? other.nearest->rangeAt(pixel->row, pixel->col)
+                                       : image.minRangeAround(pixel->row, pixel->col, config.min_filter_half_window);
     if (!nearest) continue;  // no return there: unknown, not free
     const double margin = std::max(config.see_through_margin, config.see_through_relative * pixel->range);
     if (*nearest > pixel->range + margin) flags[k] = Evidence::kSeenThrough;
@@ -82,20 +84,17 @@ class ShiftNeighbours {
     if (scans_.size() < min_fits) scans_.clear();  // too few to agree: spare the fits
     std::stable_sort(scans_.begin(), scans_.end(),
                      [](const NeighbourScan* a, const NeighbourScan* b) { return std::abs(a->dt) < std::abs(b->dt); });
-    indices_.resize(scans_.size());
+    for (const NeighbourScan* n : scans_) indices_.push_back(n->index ? n->index : &own_.emplace_back(*n->scan));
   }
   bool empty() const { return scans_.empty(); }
   size_t size() const { return scans_.size(); }
   const NeighbourScan& scan(size_t k) const { return *scans_[k]; }
-  const ColumnIndex& index(size_t k) {
-    if (scans_[k]->index) return *scans_[k]->index;
-    if (!indices_[k]) indices_[k].emplace(*scans_[k]->scan);
-    return *indices_[k];
-  }
+  const ColumnIndex& index(size_t k) { return indices_[k]->get(); }
 
  private:
   std::vector<const NeighbourScan*> scans_;
-  std::vector<std::optional<ColumnIndex>> indices_;
+  std::vector<LazyColumnIndex*> indices_;
+  std::deque<LazyColumnIndex> own_;  // for the neighbours the caller keeps none of
 };
 
 /// Whether a cluster shifts at one velocity against the neighbours: each fit starts from the

@@ -56,4 +56,36 @@ std::optional<float> SphericalRangeImage::minRangeAround(int row, int col, int h
   return static_cast<float>(best) * 0.01f;
 }
 
+SphericalRangeImage SphericalRangeImage::minFiltered(int half_window) const {
+  SphericalRangeImage out = *this;
+  if (half_window <= 0) return out;
+  // Separable: azimuth (wrapping), then elevation. Shifted by one, an empty pixel (0) becomes
+  // 65535 and never wins a minimum unless the whole window is empty, when it shifts back to 0.
+  const int w = width_, h = height_, k = std::min(half_window, (w - 1) / 2);
+  std::vector<uint16_t> shifted(ranges_cm_.size()), across(ranges_cm_.size());
+  for (size_t i = 0; i < ranges_cm_.size(); ++i) shifted[i] = static_cast<uint16_t>(ranges_cm_[i] - 1u);
+  for (int r = 0; r < h; ++r) {
+    const uint16_t* in = shifted.data() + static_cast<size_t>(r) * w;
+    uint16_t* line = across.data() + static_cast<size_t>(r) * w;
+    for (int c = 0; c < w; ++c) line[c] = in[c];
+    for (int dc = 1; dc <= k; ++dc) {
+      for (int c = 0; c < w; ++c) {  // the wrap only at the row's ends
+        const int left = c - dc < 0 ? c - dc + w : c - dc, right = c + dc >= w ? c + dc - w : c + dc;
+        line[c] = std::min(line[c], std::min(in[left], in[right]));
+      }
+    }
+  }
+  for (int r = 0; r < h; ++r) {
+    uint16_t* line = out.ranges_cm_.data() + static_cast<size_t>(r) * w;
+    const int r0 = std::max(0, r - half_window), r1 = std::min(h - 1, r + half_window);
+    std::copy_n(across.data() + static_cast<size_t>(r0) * w, w, line);
+    for (int rr = r0 + 1; rr <= r1; ++rr) {
+      const uint16_t* other = across.data() + static_cast<size_t>(rr) * w;
+      for (int c = 0; c < w; ++c) line[c] = std::min(line[c], other[c]);
+    }
+    for (int c = 0; c < w; ++c) line[c] = static_cast<uint16_t>(line[c] + 1u);
+  }
+  return out;
+}
+
 }  // namespace riw::slam

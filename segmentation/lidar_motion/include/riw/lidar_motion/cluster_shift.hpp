@@ -62,6 +62,21 @@ class ColumnIndex {
   std::vector<uint32_t> start_, points_;  // CSR: cell -> point indices
 };
 
+/// A scan's ColumnIndex, built when first asked for and kept: most keyframes have no car-sized
+/// cluster left for the shift test, and a kept scan serves several keyframes.
+class LazyColumnIndex {
+ public:
+  explicit LazyColumnIndex(const PointCloud& scan) : scan_(&scan) {}
+  const ColumnIndex& get() {
+    if (!index_) index_.emplace(*scan_);
+    return *index_;
+  }
+
+ private:
+  const PointCloud* scan_;
+  std::optional<ColumnIndex> index_;
+};
+
 /// The fit of one cluster against one neighbour.
 struct ShiftFit {
   bool converged = false;

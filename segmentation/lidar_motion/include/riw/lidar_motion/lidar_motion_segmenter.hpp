@@ -8,13 +8,16 @@
 // image_2 (the clusters' points projected and made dense). Earlier keyframes the segmenter kept
 // join as far neighbours: a car in a jam or one creeping moves a few cm between two scans, too
 // little to see through, but a second later it has left, and over several time offsets its
-// shift fits one velocity (the cluster-shift test, as autolabel has it offline).
+// shift fits one velocity (the cluster-shift test, as autolabel has it offline). With frame
+// indices in the context the scans are kept by frame (scan_store.hpp), so a scan's image serves
+// every keyframe that has it as a neighbour, and keyframe t reuses keyframe t-1's ICP of t-1 -> t
+// for its previous scan. One segmenter object serves one sequence: its calls share a world frame.
 #include <riw/lidar_motion/projective_alignment.hpp>
 #include <riw/lidar_motion/scan_alignment.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
+#include <riw/lidar_motion/scan_store.hpp>
 #include <riw/segmentation/motion_segmenter.hpp>
 
-#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -68,30 +71,25 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   LidarMotionSegmenterConfig config_;
   // The last estimated motion T_t_t1, the prediction when a context brings none (frames in order).
   std::optional<SE3> last_T_t_t1_;
-  // The neighbours' range images, reused from keyframe to keyframe.
+  // Without frame indices: the neighbours' range images, refilled from keyframe to keyframe.
   NeighbourImage next_image_, previous_image_;
-  // Earlier keyframes (oldest first) for the far neighbours; their images are built on first use.
-  // A deque keeps each one's scan where its image points to while keyframes come and go.
-  struct PastKeyframe {
-    size_t frame = 0;
-    SE3 T_world;
-    PointCloud scan;  // positions only
-    std::unique_ptr<NeighbourImage> image;
-    std::unique_ptr<ColumnIndex> index;
-  };
-  std::deque<PastKeyframe> past_;
-  std::vector<std::unique_ptr<NeighbourImage>> spare_images_;  // from evicted keyframes, reused
+  // With them: the scans of t-1, t+1 and the earlier keyframes (the far neighbours' candidates),
+  // their images built once for all the keyframes that use them.
+  ScanStore store_;
+  std::optional<size_t> last_frame_;
 
-  /// Frame t's world pose: the context's, else chained from the kept frame t-1; nullopt without
-  /// a frame index. Clears the kept keyframes when the frames do not follow them.
+  /// Whether a neighbour's pose is refined by ICP when the context gives `given` of it.
+  bool refines(const std::optional<SE3>& given) const;
+  /// Frame t's world pose: the context's, else chained from the kept keyframe t-1; nullopt without
+  /// a frame index. Forgets the kept world poses when it cannot chain.
   std::optional<SE3> worldPose(const SegmentationContext& ctx, const std::optional<SE3>& T_tm1_t);
   /// The far neighbours of frame t at world pose T_world_t, their poses refined from `source`
   /// when `refine`.
   std::vector<NeighbourScan> farNeighbours(size_t t, const SE3& T_world_t, const std::vector<Eigen::Vector3f>& source,
                                            bool refine);
-  void keep(size_t t, const SE3& T_world_t, const PointCloud& scan);
-  /// Drops the oldest kept keyframe; its image buffers go to the spares.
-  void dropOldest();
+  /// After keyframe t: it becomes a far neighbour candidate (with a world pose), and the scans no
+  /// later keyframe reaches are dropped.
+  void retire(size_t t, ScanStore::Entry& self, const std::optional<SE3>& T_world_t);
 };
 
 /// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,

@@ -12,6 +12,8 @@
 #include <riw/slam/map/range_image.hpp>
 
 #include <cstdint>
+#include <optional>
+#include <utility>
 #include <vector>
 
 namespace riw::lidar_motion {
@@ -45,6 +47,9 @@ class NeighbourImage {
   void reset(const PointCloud& scan);
 
   const slam::SphericalRangeImage& ranges() const { return ranges_; }
+  /// ranges().minFiltered(half_window), made on first use and kept until reset(): the see-through
+  /// test reads it once per point of each keyframe that has this scan as a neighbour.
+  const slam::SphericalRangeImage& nearestRanges(int half_window) const;
   const PointCloud& scan() const { return *scan_; }
   const ProjectiveAlignmentConfig& config() const { return config_; }
   /// The pixel holding the scan point nearest to q (sensor frame) among the pixels around q's
@@ -65,13 +70,14 @@ class NeighbourImage {
   std::vector<Eigen::Vector3f> vertex_;
   mutable std::vector<Eigen::Vector3f> normals_;  // per pixel
   mutable std::vector<uint8_t> fitted_;
+  mutable std::optional<std::pair<int, slam::SphericalRangeImage>> nearest_;  // half window, image
 };
 
 /// Point-to-plane ICP (scan_alignment.hpp's update and gates) of `source` points, given in scan
 /// t's frame (usablePoints at the config's source_voxel), against a neighbour image, from `initial` = T_neighbour_t. Returns T_neighbour_t
-/// (as ScanAlignment::T_target_source with the neighbour as target). The target's config sets
-/// the iteration count.
+/// (as ScanAlignment::T_target_source with the neighbour as target). `iterations`, else the
+/// target's config, sets the iteration count.
 ScanAlignment alignToImage(const std::vector<Eigen::Vector3f>& source, const NeighbourImage& target, const SE3& initial,
-                           const ScanAlignmentConfig& config);
+                           const ScanAlignmentConfig& config, std::optional<int> iterations = std::nullopt);
 
 }  // namespace riw::lidar_motion

@@ -55,9 +55,12 @@ struct NeighbourScan {
   // The scan's range image (geometry of ScanMotionConfig::range_image) when the caller built it
   // already (the segmenter's ICP pairs points in it); null: seenThrough builds one.
   const slam::SphericalRangeImage* image = nullptr;
-  // Its column index for the cluster-shift test when the caller keeps one (the segmenter's
-  // earlier keyframes serve several keyframes); null: built when a cluster first needs it.
-  const ColumnIndex* index = nullptr;
+  // image->minFiltered(ScanMotionConfig::min_filter_half_window) when the caller keeps it (the
+  // segmenter's NeighbourImage::nearestRanges); null: the window is searched per point.
+  const slam::SphericalRangeImage* nearest = nullptr;
+  // Its column index for the cluster-shift test when the caller keeps one (the segmenter's kept
+  // scans serve several keyframes); null: built here when a cluster first needs it.
+  LazyColumnIndex* index = nullptr;
 };
 
 struct ScanMotion {

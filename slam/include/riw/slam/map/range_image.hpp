@@ -50,6 +50,15 @@ class SphericalRangeImage {
   /// Smallest measured range (m) within +-half_window pixels (azimuth wraps); nullopt when none
   /// of those pixels holds a return.
   std::optional<float> minRangeAround(int row, int col, int half_window) const;
+  /// The measured range of a pixel (m), nullopt when it holds no return.
+  std::optional<float> rangeAt(int row, int col) const {
+    const uint16_t v = ranges_cm_[pixelId(row, col)];
+    if (v == 0) return std::nullopt;
+    return static_cast<float>(v) * 0.01f;
+  }
+  /// The image whose pixel (row, col) holds minRangeAround(row, col, half_window) of this one,
+  /// for callers that ask it of many points: one read per point instead of a window's.
+  SphericalRangeImage minFiltered(int half_window) const;
 
   int width() const { return width_; }
   int height() const { return height_; }

@@ -1,0 +1,64 @@
+#include <riw/lidar_motion/scan_store.hpp>
+
+#include <cstring>
+
+namespace riw::lidar_motion {
+
+ScanStore::ScanStore(const slam::RangeImageGeometry& geometry, ProjectiveAlignmentConfig config)
+    : geometry_(geometry), config_(config) {}
+
+ScanStore::Entry& ScanStore::hold(size_t frame, const PointCloud& scan, bool* kept) {
+  Entry& entry = entries_[frame];
+  // Byte-wise, so NaN points compare equal to themselves.
+  const bool same = entry.scan.xyz.size() == scan.xyz.size() &&
+                    (scan.xyz.empty() ||
+                     std::memcmp(entry.scan.xyz.data(), scan.xyz.data(), scan.xyz.size() * sizeof(Eigen::Vector3f)) == 0);
+  if (kept) *kept = same && entry.index.has_value();  // a fresh entry has no index yet
+  if (same) {
+    if (!entry.index) entry.index.emplace(entry.scan);
+    return entry;
+  }
+  recycle(entry);
+  entry.T_world.reset();
+  entry.T_this_previous.reset();
+  entry.scan.xyz = scan.xyz;
+  entry.index.emplace(entry.scan);
+  return entry;
+}
+
+ScanStore::Entry* ScanStore::find(size_t frame) {
+  const auto it = entries_.find(frame);
+  return it == entries_.end() ? nullptr : &it->second;
+}
+
+NeighbourImage& ScanStore::image(Entry& entry) {
+  if (!entry.image) {
+    if (spare_images_.empty()) {
+      entry.image = std::make_unique<NeighbourImage>(geometry_, config_);
+    } else {
+      entry.image = std::move(spare_images_.back());
+      spare_images_.pop_back();
+    }
+    entry.image->reset(entry.scan);
+  }
+  return *entry.image;
+}
+
+void ScanStore::dropBefore(size_t frame) {
+  while (!entries_.empty() && entries_.begin()->first < frame) {
+    recycle(entries_.begin()->second);
+    entries_.erase(entries_.begin());
+  }
+}
+
+void ScanStore::clear() {
+  for (auto& [frame, entry] : entries_) recycle(entry);
+  entries_.clear();
+}
+
+void ScanStore::recycle(Entry& entry) {
+  if (entry.image) spare_images_.push_back(std::move(entry.image));
+  entry.index.reset();
+}
+
+}  // namespace riw::lidar_motion
