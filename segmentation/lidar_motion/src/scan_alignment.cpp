@@ -1,4 +1,5 @@
 #include <riw/lidar_motion/scan_alignment.hpp>
+#include <riw/slam/map/voxel_grid.hpp>
 #include <riw/slam/lidar/voxel_filter.hpp>
 
 #include <Eigen/Cholesky>
@@ -11,15 +12,20 @@
 namespace riw::lidar_motion {
 
 std::vector<Eigen::Vector3f> usablePoints(const PointCloud& scan, double min_range, double max_range, double voxel) {
+  // One pass, without a copy of the scan: a fresh 1.4 MB buffer a keyframe costs more in page
+  // faults than the downsampling itself. The same points as voxelDownsample of the usable ones.
   std::vector<Eigen::Vector3f> points;
-  points.reserve(scan.size());
   const float lo = static_cast<float>(min_range * min_range), hi = static_cast<float>(max_range * max_range);
+  const float inv = voxel > 0 ? static_cast<float>(1.0 / voxel) : 0.f;
+  slam::VoxelHashMap occupied(std::min<size_t>(scan.size(), 4096));
   for (const Eigen::Vector3f& p : scan.xyz) {
     if (!p.allFinite()) continue;
     const float r2 = p.squaredNorm();
-    if (r2 >= lo && r2 <= hi) points.push_back(p);
+    if (r2 < lo || r2 > hi) continue;
+    const auto index = static_cast<uint32_t>(points.size());
+    if (voxel <= 0 || occupied.insert(slam::lidar::voxelKey(p, inv), index) == index) points.push_back(p);
   }
-  return slam::lidar::voxelDownsample(points, voxel);
+  return points;
 }
 
 AlignmentTarget::AlignmentTarget(const PointCloud& target, const ScanAlignmentConfig& config) : config_(config) {

@@ -21,7 +21,11 @@ ScanStore::Entry& ScanStore::hold(size_t frame, const PointCloud& scan, bool* ke
   recycle(entry);
   entry.T_world.reset();
   entry.T_this_previous.reset();
-  entry.scan.xyz = scan.xyz;
+  if (!spare_points_.empty()) {
+    entry.scan.xyz = std::move(spare_points_.back());
+    spare_points_.pop_back();
+  }
+  entry.scan.xyz.assign(scan.xyz.begin(), scan.xyz.end());  // within the recycled capacity
   entry.index.emplace(entry.scan);
   return entry;
 }
@@ -59,6 +63,8 @@ void ScanStore::clear() {
 void ScanStore::recycle(Entry& entry) {
   if (entry.image) spare_images_.push_back(std::move(entry.image));
   entry.index.reset();
+  if (entry.scan.xyz.capacity() > 0) spare_points_.push_back(std::move(entry.scan.xyz));
+  entry.scan.xyz.clear();
 }
 
 }  // namespace riw::lidar_motion

@@ -45,7 +45,10 @@ struct LidarMotionSegmenterConfig {
   // refined like the near ones. Empty: the two-scan test only.
   std::vector<int> far_offsets = {3, 6, 10};
   int far_tolerance = 2;
-  int far_icp_iterations = 3;  // from the world poses, which are closer than a constant-velocity guess
+  // From the world poses, which are closer than a constant-velocity guess. The pipeline's need
+  // it: the foggy jam's t_err 0.624 % with 0, 0.390 % with 2, 0.391 % with 3; kitti-mini 08's
+  // online IoU 24.1 % at 3, 27.7 % at 2 (01: 76.6, 76.5 %).
+  int far_icp_iterations = 2;
 
   /// ScanMotionConfig's defaults with the cluster-shift test on (it runs once the far neighbours
   /// give it min_agreeing_fits time offsets).

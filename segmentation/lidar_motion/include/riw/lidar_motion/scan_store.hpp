@@ -45,7 +45,10 @@ class ScanStore {
   slam::RangeImageGeometry geometry_;
   ProjectiveAlignmentConfig config_;
   std::map<size_t, Entry> entries_;  // node-based: an entry's scan stays where its image points
-  std::vector<std::unique_ptr<NeighbourImage>> spare_images_;  // 3.4 MB each: recycled, not freed
+  // Evicted entries' buffers, recycled rather than freed: a fresh 3.4 MB image or 1.4 MB copy of
+  // a scan faults its pages in, which on this VM cost more than filling them.
+  std::vector<std::unique_ptr<NeighbourImage>> spare_images_;
+  std::vector<std::vector<Eigen::Vector3f>> spare_points_;
 
   void recycle(Entry& entry);
 };
