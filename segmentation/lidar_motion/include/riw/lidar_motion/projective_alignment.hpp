@@ -32,8 +32,10 @@ struct ProjectiveAlignmentConfig {
   double min_plane_spread = 0.005;
   double min_spread_ratio = 3.0;
   // ICP iterations from a prediction (ScanAlignmentConfig's apply to the k-d tree search from
-  // far starts): kitti-mini 01's online IoU 68.4 % at 10, 69.1 % at 6.
-  int max_iterations = 6;
+  // far starts): kitti-mini 01's online IoU 68.4 % at 10, 69.1 % at 6 (stop 20); now the same
+  // flags on kitti-mini and the same foggy-jam compare at 3, 4 and 6 (1: 01's false moving
+  // points 375 -> 404), and 3.5 cm off KITTI's ground truth at 4 against 3.7 cm at 6.
+  int max_iterations = 4;
 };
 
 class NeighbourImage {
