@@ -22,18 +22,19 @@ const Eigen::Vector3f kSensorHeight(0.f, 0.f, 1.73f);
 
 /// The ego car drives 1 m per frame; a car ahead creeps at 0.2 m per frame (less than the
 /// see-through margin between two scans, 2.4 m over 12 frames); a car parks beside the road.
-Box creepingCar(size_t i) {
-  const float x = 20.f + 0.2f * static_cast<float>(i);
+Box creepingCar(size_t i, size_t stops_at = SIZE_MAX) {
+  const float x = 20.f + 0.2f * static_cast<float>(std::min(i, stops_at));
   return Box{{x, -1.f, 0.f}, {x + 4.f, 1.f, 1.5f}};
 }
 const Box kParkedCar{{14.f, 3.5f, 0.f}, {18.f, 5.5f, 1.5f}};
 
 struct Sequence {
   std::vector<PointCloud> scans;
-  Sequence(bool with_street) {
+  size_t stops_at;
+  explicit Sequence(bool with_street, size_t car_stops_at = SIZE_MAX) : stops_at(car_stops_at) {
     for (size_t i = 0; i < kFrames; ++i) {
       std::vector<Box> boxes = with_street ? slam::box_scene::street() : std::vector<Box>{};
-      boxes.push_back(creepingCar(i));
+      boxes.push_back(creepingCar(i, stops_at));
       boxes.push_back(kParkedCar);
       scans.push_back(castScan(static_cast<float>(i), boxes));
     }
@@ -59,14 +60,14 @@ struct Counts {
   size_t flagged = 0, on_creeping = 0, on_parked = 0;
 };
 
-Counts count(const PointCloud& scan, size_t t, const InstanceMasks& m) {
+Counts count(const PointCloud& scan, size_t t, const InstanceMasks& m, size_t stops_at = SIZE_MAX) {
   Counts c;
   const Eigen::Vector3f sensor(static_cast<float>(t), 0.f, 0.f);
   for (size_t i = 0; i < scan.size(); ++i) {
     if (!m.moving_points[i]) continue;
     const Eigen::Vector3f world = scan.xyz[i] + sensor + kSensorHeight;
     ++c.flagged;
-    c.on_creeping += creepingCar(t).contains(world, 0.05f);
+    c.on_creeping += creepingCar(t, stops_at).contains(world, 0.05f);
     c.on_parked += kParkedCar.contains(world, 0.05f);
   }
   return c;
@@ -76,7 +77,7 @@ Counts count(const PointCloud& scan, size_t t, const InstanceMasks& m) {
 Counts runThrough(LidarMotionSegmenter& segmenter, const Sequence& s, size_t last, bool poses) {
   InstanceMasks m;
   for (size_t t = 0; t <= last; ++t) m = segmenter.segment(cv::Mat(), cv::Mat(), s.context(t, poses));
-  return count(s.scans[last], last, m);
+  return count(s.scans[last], last, m, s.stops_at);
 }
 
 LidarMotionSegmenterConfig exactPoses() {
@@ -123,6 +124,29 @@ TEST(LidarMotionFarNeighbours, FramesThatGoBackStartAfresh) {
   EXPECT_EQ(count(s.scans[12], 12, segmenter.segment(cv::Mat(), cv::Mat(), no_index)).flagged, 0u);
 }
 
+TEST(LidarMotionFarNeighbours, TrackingCarriesACarOnForAFewFramesButNoChainKeepsAStoppedOne) {
+  // The car creeps 0.2 m per frame until frame 8 and stands from then on.
+  const Sequence s(false, 8);
+  LidarMotionSegmenterConfig no_tracking = exactPoses();
+  no_tracking.track_frames = 0;
+  LidarMotionSegmenter with(exactPoses()), without(no_tracking);
+  for (size_t t = 0; t < kFrames; ++t) {
+    const Counts a = count(s.scans[t], t, with.segment(cv::Mat(), cv::Mat(), s.context(t, true)), 8);
+    const Counts b = count(s.scans[t], t, without.segment(cv::Mat(), cv::Mat(), s.context(t, true)), 8);
+    EXPECT_EQ(a.on_creeping, a.flagged) << t;  // nothing but the car
+    if (t >= 2 && t <= 7) {  // creeping, with far neighbours: both find it
+      EXPECT_GT(b.on_creeping, 300u) << t;
+      EXPECT_EQ(a.flagged, b.flagged) << t;
+    } else if (t >= 8 && t <= 10) {  // just stopped: tracking carries it on track_frames (3)
+      EXPECT_GT(a.on_creeping, 300u) << t;
+      EXPECT_EQ(b.flagged, 0u) << t;
+    } else if (t >= 11) {  // then no evidence is left: tracked flags do not carry on themselves
+      EXPECT_EQ(a.flagged, 0u) << t;
+      EXPECT_EQ(b.flagged, 0u) << t;
+    }
+  }
+}
+
 TEST(LidarMotionFarNeighbours, ParseTheirOptions) {
   EXPECT_EQ(LidarMotionSegmenterConfig{}.far_offsets, (std::vector<int>{3, 6, 10}));
   EXPECT_TRUE(LidarMotionSegmenterConfig{}.motion.shift_test);
@@ -130,6 +154,10 @@ TEST(LidarMotionFarNeighbours, ParseTheirOptions) {
   EXPECT_EQ(lidarMotionConfigFromOptions({{"far_offsets", "4,8"}}).far_offsets, (std::vector<int>{4, 8}));
   EXPECT_FALSE(lidarMotionConfigFromOptions({{"shift_test", "false"}}).motion.shift_test);
   EXPECT_EQ(lidarMotionConfigFromOptions({{"far_icp_iterations", "0"}}).far_icp_iterations, 0);
+  EXPECT_EQ(LidarMotionSegmenterConfig{}.track_frames, 3);
+  EXPECT_EQ(lidarMotionConfigFromOptions({{"track_frames", "0"}}).track_frames, 0);
+  EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"track_frames", "-1"}}); }).find("not a count"),
+            std::string::npos);
   EXPECT_EQ(lidarMotionConfigFromOptions({{"icp_iterations", "4"}}).projective.max_iterations, 4);
   EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"far_offsets", "1,5"}}); }).find("2..100 frames"),
             std::string::npos);

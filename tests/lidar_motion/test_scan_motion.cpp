@@ -94,5 +94,31 @@ TEST(ScanMotion, AnApproachingCarIsFlaggedByThePreviousScan) {
   EXPECT_EQ(detectMovingClusters(t, {previous, next(t1, 1.f)}, ScanMotionConfig{}).clusters.size(), 1u);
 }
 
+TEST(ScanMotion, ACarThatCarriesOnARecentlyMovingOneIsTracked) {
+  // Two cars the next scan sees unmoved (a car that creeps looks so between two scans); a
+  // recent keyframe found the first moving, 0.2 m behind where it stands now.
+  const Box parked{{8.f, 4.f, 0.f}, {12.f, 6.f, 1.5f}};
+  const PointCloud t = castScan(0.f, {kCarAt8, parked});
+  const PointCloud t1 = castScan(1.f, {kCarAt8, parked});
+  const Eigen::Vector3f sensor(0.f, 0.f, 1.73f);
+  const auto carPoints = [&](const Eigen::Vector3f& shift) {
+    std::vector<Eigen::Vector3f> out;
+    for (const Eigen::Vector3f& p : t.xyz)
+      if (kCarAt8.contains(p + sensor, 0.05f) && p.z() + sensor.z() > 0.05f) out.push_back(p + shift);
+    return out;
+  };
+  ASSERT_GT(carPoints({0.f, 0.f, 0.f}).size(), 200u);
+  EXPECT_TRUE(detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{}).clusters.empty());
+  const ScanMotion m = detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{}, carPoints({-0.2f, 0.f, 0.f}));
+  ASSERT_EQ(m.clusters.size(), 1u);
+  EXPECT_EQ(m.tracked, std::vector<uint8_t>{1});
+  size_t flagged = 0;
+  for (uint8_t f : m.moving) flagged += f;
+  EXPECT_EQ(pointsInside(t, m.moving, kCarAt8), flagged);  // the parked car stays
+  EXPECT_EQ(pointsInside(t, m.moving, parked), 0u);
+  // Moving points 2 m away (another car's path) carry nothing on.
+  EXPECT_TRUE(detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{}, carPoints({0.f, 2.f, 0.f})).clusters.empty());
+}
+
 }  // namespace
 }  // namespace riw::lidar_motion

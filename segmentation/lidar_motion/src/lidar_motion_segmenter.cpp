@@ -125,6 +125,9 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
       c.projective.max_iterations = parseIterations(key, value);
     } else if (key == "far_icp_iterations") {
       c.far_icp_iterations = parseIterations(key, value);
+    } else if (key == "track_frames") {
+      c.track_frames = static_cast<int>(parseCount(key, value));
+      if (c.track_frames > 100) throw Error("lidar-motion segmenter option 'track_frames': at most 100, got '" + value + "'");
     } else if (key == "far_offsets") {
       c.far_offsets = parseOffsets(key, value);
     } else if (key == "mask_point_radius") {
@@ -205,8 +208,9 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
   if (T_world_t)
     for (const NeighbourScan& n : farNeighbours(*ctx.frame, *T_world_t, source, refines(ctx.T_world_t)))
       neighbours.push_back(n);
-  const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion);
-  if (self) retire(*ctx.frame, *self, T_world_t);
+  const std::vector<Eigen::Vector3f> recent = T_world_t ? recentlyMoving(*ctx.frame, *T_world_t) : std::vector<Eigen::Vector3f>{};
+  const ScanMotion motion = detectMovingClusters(scan, neighbours, config_.motion, recent);
+  if (self) retire(*ctx.frame, *self, T_world_t, motion);
   InstanceMasks masks;
   if (config_.image_masks && ctx.calib && !image_t.empty())
     masks = clusterMasks(scan, motion, *ctx.calib, image_t.size(), config_);
@@ -254,8 +258,29 @@ std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const S
   return far;
 }
 
-void LidarMotionSegmenter::retire(size_t t, ScanStore::Entry& self, const std::optional<SE3>& T_world_t) {
+std::vector<Eigen::Vector3f> LidarMotionSegmenter::recentlyMoving(size_t t, const SE3& T_world_t) {
+  std::vector<Eigen::Vector3f> out;
+  for (auto it = store_.entries().rbegin(); it != store_.entries().rend(); ++it) {
+    const auto& [frame, k] = *it;
+    if (frame >= t) continue;
+    if (frame + static_cast<size_t>(std::max(0, config_.track_frames)) < t) break;
+    if (!k.T_world || k.moving.empty()) continue;
+    const SE3 T_t_k = T_world_t.inverse() * *k.T_world;
+    const Eigen::Matrix3f R = T_t_k.rotation().cast<float>();
+    const Eigen::Vector3f shift = T_t_k.translation().cast<float>();
+    for (const Eigen::Vector3f& p : k.moving) out.push_back(R * p + shift);
+    break;
+  }
+  return out;
+}
+
+void LidarMotionSegmenter::retire(size_t t, ScanStore::Entry& self, const std::optional<SE3>& T_world_t,
+                                  const ScanMotion& motion) {
   if (T_world_t) self.T_world = T_world_t;
+  self.moving.clear();
+  for (size_t c = 0; c < motion.clusters.size(); ++c)
+    if (!motion.tracked[c])
+      for (uint32_t i : motion.clusters[c]) self.moving.push_back(self.scan.xyz[i]);
   const size_t oldest = config_.far_offsets.empty()
                             ? 0
                             : static_cast<size_t>(*std::max_element(config_.far_offsets.begin(), config_.far_offsets.end()) +

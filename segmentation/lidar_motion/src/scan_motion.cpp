@@ -1,5 +1,6 @@
 #include <riw/lidar_motion/scan_motion.hpp>
 #include <riw/slam/dynamic/clustering.hpp>
+#include <riw/slam/lidar/kd_tree.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -120,10 +121,25 @@ bool shiftsAtOneVelocity(const PointCloud& scan_t, const std::vector<uint32_t>& 
   return v && shiftObservability(scan_t, cluster, v->normalized(), config.max_cluster_points) >= config.min_observability;
 }
 
+/// Whether at least config.track_overlap of a cluster's points (strided to at most 300) lie within
+/// config.track_radius of the recently moving points.
+bool carriesOn(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const slam::lidar::KdTree& recent,
+               const ScanMotionConfig& config) {
+  const size_t stride = std::max<size_t>(1, cluster.size() / 300);
+  const auto gate = static_cast<float>(config.track_radius * config.track_radius);
+  size_t near = 0, tried = 0;
+  for (size_t k = 0; k < cluster.size(); k += stride, ++tried) {
+    uint32_t index = 0;
+    float sq = 0;
+    near += recent.knn(scan_t.xyz[cluster[k]], 1, &index, &sq, gate) == 1;
+  }
+  return tried > 0 && static_cast<double>(near) >= config.track_overlap * static_cast<double>(tried);
+}
+
 }  // namespace
 
 ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
-                                const ScanMotionConfig& config) {
+                                const ScanMotionConfig& config, const std::vector<Eigen::Vector3f>& recently_moving) {
   ScanMotion out;
   out.moving.assign(scan_t.size(), 0);
   const std::vector<uint8_t> ground = slam::classifyGround(scan_t, config.ground);
@@ -149,11 +165,14 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
       evidence[i] = Evidence::kConsistent;
   }
   ShiftNeighbours shift_neighbours(neighbours, config.shift_test, config.shift.min_agreeing_fits);
+  std::optional<slam::lidar::KdTree> recent;
+  if (!recently_moving.empty()) recent.emplace(recently_moving);
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
     if (const auto share = movingShare(scan_t, cluster, evidence, config)) {
       out.scores.push_back(static_cast<float>(*share));
       out.clusters.push_back(std::move(cluster));
+      out.tracked.push_back(0);
       continue;
     }
     const Extent extent = extentOf(scan_t, cluster);
@@ -161,7 +180,14 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
         shiftsAtOneVelocity(scan_t, cluster, shift_neighbours, config.shift)) {
       out.scores.push_back(0.5f);
       out.clusters.push_back(std::move(cluster));
+      out.tracked.push_back(0);
       ++out.shifted_clusters;
+      continue;
+    }
+    if (carSized(extent, config) && recent && carriesOn(scan_t, cluster, *recent, config)) {
+      out.scores.push_back(0.5f);
+      out.clusters.push_back(std::move(cluster));
+      out.tracked.push_back(1);
       continue;
     }
     if (extent.diagonal <= config.max_extent) continue;
@@ -185,6 +211,7 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
       if (const auto share = movingShare(scan_t, part, evidence, config)) {
         out.scores.push_back(static_cast<float>(*share));
         out.clusters.push_back(std::move(part));
+        out.tracked.push_back(0);
       }
     }
   }

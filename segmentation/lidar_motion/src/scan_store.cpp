@@ -21,6 +21,7 @@ ScanStore::Entry& ScanStore::hold(size_t frame, const PointCloud& scan, bool* ke
   recycle(entry);
   entry.T_world.reset();
   entry.T_this_previous.reset();
+  entry.moving.clear();
   if (!spare_points_.empty()) {
     entry.scan.xyz = std::move(spare_points_.back());
     spare_points_.pop_back();

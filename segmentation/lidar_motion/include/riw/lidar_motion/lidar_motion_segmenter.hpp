@@ -45,6 +45,9 @@ struct LidarMotionSegmenterConfig {
   // refined like the near ones. Empty: the two-scan test only.
   std::vector<int> far_offsets = {3, 6, 10};
   int far_tolerance = 2;
+  // Tracking: the points the most recent keyframe within track_frames found moving (by its
+  // tests, not by tracking), at the world poses, are ScanMotion's recently_moving. 0: none.
+  int track_frames = 3;
   // From the world poses, which are closer than a constant-velocity guess. The pipeline's need
   // it: the foggy jam's t_err 0.624 % with 0, 0.390 % with 2, 0.391 % with 3; kitti-mini 08's
   // online IoU 24.1 % at 3, 27.7 % at 2 (01: 76.6, 76.5 %).
@@ -57,7 +60,7 @@ struct LidarMotionSegmenterConfig {
 
 /// Options: refine_poses=auto|always|never, max_range=M, min_flagged_share=S, min_flagged_points=N,
 /// min_height=M, min_cluster_points=N, see_through_margin=M, mask_point_radius=PX,
-/// image_masks=true|false, far_offsets=3,6,10|none, shift_test=true|false, icp_iterations=N (from a
+/// image_masks=true|false, far_offsets=3,6,10|none, track_frames=N (0: no tracking), shift_test=true|false, icp_iterations=N (from a
 /// prediction, t-1 and t+1), far_icp_iterations=N (0: the world poses as they are); other keys are ignored (compare passes options to every segmenter).
 /// Throws riw::Error for a bad value.
 LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& options);
@@ -90,9 +93,11 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   /// when `refine`.
   std::vector<NeighbourScan> farNeighbours(size_t t, const SE3& T_world_t, const std::vector<Eigen::Vector3f>& source,
                                            bool refine);
-  /// After keyframe t: it becomes a far neighbour candidate (with a world pose), and the scans no
-  /// later keyframe reaches are dropped.
-  void retire(size_t t, ScanStore::Entry& self, const std::optional<SE3>& T_world_t);
+  /// Points (frame t) that the most recent keyframe within track_frames found moving.
+  std::vector<Eigen::Vector3f> recentlyMoving(size_t t, const SE3& T_world_t);
+  /// After keyframe t: it becomes a far neighbour candidate (with a world pose) and keeps the
+  /// points its tests found moving; the scans no later keyframe reaches are dropped.
+  void retire(size_t t, ScanStore::Entry& self, const std::optional<SE3>& T_world_t, const ScanMotion& motion);
 };
 
 /// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,

@@ -45,6 +45,12 @@ struct ScanMotionConfig {
   // autolabel turns it on for its far neighbours.
   bool shift_test = false;
   ClusterShiftConfig shift;
+  // Tracking (detectMovingClusters' recently_moving): a car-sized cluster that neither test
+  // flags is moving when at least track_overlap of its points lie within track_radius of the
+  // points a recent keyframe found moving. A car that creeps, or the last frame of a sequence
+  // (no t+1), carries on what the frames before saw.
+  double track_radius = 0.5;   // m
+  double track_overlap = 0.5;
 };
 
 /// One neighbour scan (sensor frame) and the pose of scan t in its frame: q = T_other_t * p.
@@ -68,6 +74,7 @@ struct ScanMotion {
   std::vector<std::vector<uint32_t>> clusters;  // the moving clusters (point indices)
   std::vector<float> scores;                    // flagged share per moving cluster (0.5 for a shift)
   size_t shifted_clusters = 0;                  // of them, found by the cluster-shift test
+  std::vector<uint8_t> tracked;                 // per moving cluster: found by tracking alone
 };
 
 /// What a neighbour scan says about a point of scan t, along the ray from its own origin.
@@ -81,9 +88,12 @@ enum class Evidence : uint8_t {
 std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<uint32_t>& candidates,
                                  const NeighbourScan& other, const ScanMotionConfig& config);
 
-/// The moving car-sized clusters of scan t from the neighbours' votes (null scans skipped), and
-/// with config.shift_test the car-sized clusters that shift at one velocity against them.
+/// The moving car-sized clusters of scan t from the neighbours' votes (null scans skipped), with
+/// config.shift_test the car-sized clusters that shift at one velocity against them, and those
+/// that carry on `recently_moving`.
+/// `recently_moving`: points (scan t's frame) that a recent keyframe found moving by the tests
+/// above, not by tracking; empty: no tracking.
 ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
-                                const ScanMotionConfig& config);
+                                const ScanMotionConfig& config, const std::vector<Eigen::Vector3f>& recently_moving = {});
 
 }  // namespace riw::lidar_motion

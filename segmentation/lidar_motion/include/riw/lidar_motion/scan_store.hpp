@@ -23,6 +23,7 @@ class ScanStore {
     PointCloud scan;                     // positions only
     std::optional<SE3> T_world;          // set when it was a keyframe: a far neighbour for later ones
     std::optional<SE3> T_this_previous;  // frame-1's pose in this frame, refined by keyframe frame-1's ICP
+    std::vector<Eigen::Vector3f> moving;  // as a keyframe: the points its tests (not tracking) found moving
     std::unique_ptr<NeighbourImage> image;     // built on first use
     std::optional<LazyColumnIndex> index;      // over `scan`
   };
