@@ -120,5 +120,31 @@ TEST(ScanMotion, ACarThatCarriesOnARecentlyMovingOneIsTracked) {
   EXPECT_TRUE(detectMovingClusters(t, {next(t1, 1.f)}, ScanMotionConfig{}, carPoints({0.f, 2.f, 0.f})).clusters.empty());
 }
 
+TEST(ScanMotion, APersonWalkingAwayIsFlaggedAPostAndALowBoxAreNot) {
+  // A person (0.5 x 0.5 x 1.7 m) walks 1 m away between the scans; beside the road stand a post
+  // (0.2 x 0.2 x 3 m, a footprint diagonal under person_min_extent) and a low box (0.6 x 0.6 x 0.8 m, narrower than a car and lower than a person), both left
+  // where they are. Even when the
+  // next scan sees through all of them (the static ones swapped for a wall behind, as if they had
+  // gone), the post and the low box are no candidates.
+  const Box person{{10.f, -0.25f, 0.f}, {10.5f, 0.25f, 1.7f}};
+  const Box walked{{11.f, -0.25f, 0.f}, {11.5f, 0.25f, 1.7f}};
+  const Box post{{9.f, 4.f, 0.f}, {9.2f, 4.2f, 3.f}};
+  const Box low{{9.f, -4.6f, 0.f}, {9.6f, -4.f, 0.8f}};
+  const PointCloud t = castScan(0.f, {person, post, low});
+  const ScanMotion walking = detectMovingClusters(t, {next(castScan(1.f, {walked, post, low}), 1.f)}, ScanMotionConfig{});
+  ASSERT_EQ(walking.clusters.size(), 1u);
+  EXPECT_GT(pointsInside(t, walking.moving, person), 30u);
+  const ScanMotion gone = detectMovingClusters(t, {next(castScan(1.f, {walked}), 1.f)}, ScanMotionConfig{});
+  EXPECT_EQ(pointsInside(t, gone.moving, post), 0u);
+  EXPECT_EQ(pointsInside(t, gone.moving, low), 0u);
+  ScanMotionConfig low_people;  // the height rule is what keeps the low box out
+  low_people.person_min_height = 0.3;
+  EXPECT_GT(pointsInside(t, detectMovingClusters(t, {next(castScan(1.f, {walked}), 1.f)}, low_people).moving, low), 20u);
+  // Without the person rule a person is too narrow to be judged.
+  ScanMotionConfig cars_only;
+  cars_only.person_min_extent = cars_only.min_extent;
+  EXPECT_TRUE(detectMovingClusters(t, {next(castScan(1.f, {walked, post, low}), 1.f)}, cars_only).clusters.empty());
+}
+
 }  // namespace
 }  // namespace riw::lidar_motion

@@ -111,6 +111,14 @@ LidarMotionSegmenterConfig lidarMotionConfigFromOptions(const SegmenterOptions& 
       c.motion.min_flagged_share = parseNumber(key, value);
     } else if (key == "min_flagged_points") {
       c.motion.min_flagged_points = parseCount(key, value);
+    } else if (key == "person_min_extent") {
+      c.motion.person_min_extent = parseNumber(key, value);
+    } else if (key == "person_min_height") {
+      c.motion.person_min_height = parseNumber(key, value);
+    } else if (key == "person_min_flagged_share") {
+      c.motion.person_min_flagged_share = parseNumber(key, value);
+    } else if (key == "person_max_height") {
+      c.motion.person_max_height = parseNumber(key, value);
     } else if (key == "min_height") {
       c.motion.min_height = parseNumber(key, value);
     } else if (key == "min_cluster_points") {

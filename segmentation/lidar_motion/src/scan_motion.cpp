@@ -60,17 +60,25 @@ bool carSized(const Extent& e, const ScanMotionConfig& config) {
          e.height <= config.max_height;
 }
 
+/// A car, or a person (narrower, but tall).
+bool movableSized(const Extent& e, const ScanMotionConfig& config) {
+  return carSized(e, config) || (e.diagonal >= config.person_min_extent && e.diagonal <= config.max_extent &&
+                                 e.height >= config.person_min_height && e.height <= config.person_max_height);
+}
+
 /// The seen-through share of a car-sized point set that is moving, else nullopt.
 std::optional<double> movingShare(const PointCloud& scan, const std::vector<uint32_t>& points,
                                   const std::vector<Evidence>& evidence, const ScanMotionConfig& config) {
-  if (!carSized(extentOf(scan, points), config)) return std::nullopt;
+  const Extent extent = extentOf(scan, points);
+  if (!movableSized(extent, config)) return std::nullopt;
+  const double min_share = carSized(extent, config) ? config.min_flagged_share : config.person_min_flagged_share;
   size_t flagged = 0, observed = 0;
   for (uint32_t i : points) {
     flagged += evidence[i] == Evidence::kSeenThrough;
     observed += evidence[i] != Evidence::kUnknown;
   }
   const double share = observed ? static_cast<double>(flagged) / static_cast<double>(observed) : 0.0;
-  if (flagged < config.min_flagged_points || share < config.min_flagged_share) return std::nullopt;
+  if (flagged < config.min_flagged_points || share < min_share) return std::nullopt;
   return share;
 }
 
@@ -184,7 +192,7 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
       ++out.shifted_clusters;
       continue;
     }
-    if (carSized(extent, config) && recent && carriesOn(scan_t, cluster, *recent, config)) {
+    if (movableSized(extent, config) && recent && carriesOn(scan_t, cluster, *recent, config)) {
       out.scores.push_back(0.5f);
       out.clusters.push_back(std::move(cluster));
       out.tracked.push_back(1);

@@ -25,6 +25,14 @@ struct ScanMotionConfig {
   double cluster_tolerance = 0.5;        // m (voxel connectivity)
   size_t min_cluster_points = 30;
   double min_extent = 1.0, max_extent = 7.5;  // m, footprint diagonal of a car-sized cluster
+  // A person: a footprint down to person_min_extent when the cluster stands at least
+  // person_min_height tall (low clutter stays out) and at most person_max_height (posts and
+  // signs stand taller), with a larger seen-through share. Judged by the see-through test and
+  // tracking; the cluster-shift test registers rigid cars only. kitti-mini 05's pedestrian:
+  // online IoU 52.7 -> 77.6 %; 01 and 08 unchanged (at a share of 0.3, 01's false moving points
+  // 375 -> 448).
+  double person_min_extent = 0.4, person_min_height = 1.2, person_max_height = 2.2;
+  double person_min_flagged_share = 0.5;  // a person moves whole; thin clutter is grazed in part
   // m. A car 30-40 m away behind a barrier shows its top 0.3-0.8 m: kitti-mini 01 online IoU
   // 69.3 % at 0.5, 77.1 % at 0.4 (05: 40 -> 90 false moving points, no false instance).
   double min_height = 0.4, max_height = 3.5;
