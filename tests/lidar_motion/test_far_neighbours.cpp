@@ -155,6 +155,12 @@ TEST(LidarMotionFarNeighbours, ParseTheirOptions) {
   EXPECT_FALSE(lidarMotionConfigFromOptions({{"shift_test", "false"}}).motion.shift_test);
   EXPECT_EQ(lidarMotionConfigFromOptions({{"far_icp_iterations", "0"}}).far_icp_iterations, 0);
   EXPECT_EQ(LidarMotionSegmenterConfig{}.track_frames, 3);
+  const LidarMotionSegmenterConfig people = lidarMotionConfigFromOptions(
+      {{"person_min_extent", "0.6"}, {"person_min_height", "1.4"}, {"person_max_height", "2"}, {"person_min_flagged_share", "0.8"}});
+  EXPECT_DOUBLE_EQ(people.motion.person_min_extent, 0.6);
+  EXPECT_DOUBLE_EQ(people.motion.person_min_height, 1.4);
+  EXPECT_DOUBLE_EQ(people.motion.person_max_height, 2.0);
+  EXPECT_DOUBLE_EQ(people.motion.person_min_flagged_share, 0.8);
   EXPECT_EQ(lidarMotionConfigFromOptions({{"track_frames", "0"}}).track_frames, 0);
   EXPECT_NE(test::errorOf([] { lidarMotionConfigFromOptions({{"track_frames", "-1"}}); }).find("not a count"),
             std::string::npos);

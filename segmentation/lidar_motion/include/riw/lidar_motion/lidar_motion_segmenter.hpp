@@ -60,6 +60,7 @@ struct LidarMotionSegmenterConfig {
 
 /// Options: refine_poses=auto|always|never, max_range=M, min_flagged_share=S, min_flagged_points=N,
 /// min_height=M, min_cluster_points=N, see_through_margin=M, mask_point_radius=PX,
+/// person_min_extent=M, person_min_height=M, person_max_height=M, person_min_flagged_share=S,
 /// image_masks=true|false, far_offsets=3,6,10|none, track_frames=N (0: no tracking), shift_test=true|false, icp_iterations=N (from a
 /// prediction, t-1 and t+1), far_icp_iterations=N (0: the world poses as they are); other keys are ignored (compare passes options to every segmenter).
 /// Throws riw::Error for a bad value.
