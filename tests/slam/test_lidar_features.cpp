@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 
 #include "lidar_scene.hpp"
@@ -161,6 +163,17 @@ TEST(LidarPreprocess, VoxelFilterKeepsOnePointPerVoxel) {
   const auto kept = voxelDownsampleIndices(pts, 1.0);
   EXPECT_EQ(kept, (std::vector<uint32_t>{0, 2, 3}));
   EXPECT_EQ(voxelDownsample(pts, 0.0).size(), pts.size());
+}
+
+TEST(LidarPreprocess, VoxelFilterWithARangeBandKeepsTheFirstInBandPointOfEachVoxel) {
+  // Point 0 is too near (0.17 m): point 1 is then its voxel's first in the band; the NaN point
+  // and the one at 12 m are out.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<Eigen::Vector3f> pts = {{0.1f, 0.1f, 0.1f}, {0.2f, 0.3f, 0.4f}, {nan, 0.f, 0.f}, {12.f, 0.f, 0.f},
+                                      {1.1f, 0.1f, 0.1f}, {1.2f, 0.2f, 0.2f}};
+  EXPECT_EQ(voxelDownsampleIndices(pts, 1.0, 0.3, 10.0), (std::vector<uint32_t>{1, 4}));
+  EXPECT_EQ(voxelDownsampleIndices(pts, 0.0, 0.3, 10.0), (std::vector<uint32_t>{1, 4, 5}));
+  EXPECT_EQ(voxelDownsample(pts, 1.0, 0.3, 10.0).size(), 2u);
 }
 
 }  // namespace

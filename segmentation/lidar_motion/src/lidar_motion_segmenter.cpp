@@ -192,8 +192,8 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     const SE3 T_t1_t = neighbourPose(*image, source, scan, target, ctx.T_t_t1, predicted, config_);
     last_T_t_t1_ = T_t1_t.inverse();
     if (next && refines(ctx.T_t_t1)) next->T_this_previous = T_t1_t;  // keyframe t+1's previous pose
-    neighbours.push_back({&image->scan(), T_t1_t, 1.0, &image->ranges(), &image->nearestRanges(config_.motion.min_filter_half_window),
-                          next ? &*next->index : nullptr});
+    neighbours.push_back({&image->scan(), T_t1_t, 1.0, &image->nearestRanges(config_.motion.min_filter_half_window),
+                          next ? &next->index : nullptr});
   }
   std::optional<SE3> T_tm1_t;
   if (ctx.previous_scan) {
@@ -209,8 +209,8 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     if (kept && self->T_this_previous && refines(ctx.T_t_tm1)) T_tm1_t = self->T_this_previous->inverse();
     else T_tm1_t = neighbourPose(*image, source, scan, target, ctx.T_t_tm1, previous_guess, config_);
     if (!ctx.next_scan) last_T_t_t1_ = *T_tm1_t;
-    neighbours.push_back({&image->scan(), *T_tm1_t, -1.0, &image->ranges(),
-                          &image->nearestRanges(config_.motion.min_filter_half_window), previous ? &*previous->index : nullptr});
+    neighbours.push_back({&image->scan(), *T_tm1_t, -1.0, &image->nearestRanges(config_.motion.min_filter_half_window),
+                          previous ? &previous->index : nullptr});
   }
   const std::optional<SE3> T_world_t = worldPose(ctx, T_tm1_t);
   if (T_world_t)
@@ -260,8 +260,8 @@ std::vector<NeighbourScan> LidarMotionSegmenter::farNeighbours(size_t t, const S
       const ScanAlignment a = alignToImage(source, image, T_k_t, config_.alignment, config_.far_icp_iterations);
       if (a.ok) T_k_t = a.T_target_source;
     }
-    far.push_back({&best->scan, T_k_t, -static_cast<double>(t - best_frame), &image.ranges(),
-                   &image.nearestRanges(config_.motion.min_filter_half_window), &*best->index});
+    far.push_back({&best->scan, T_k_t, -static_cast<double>(t - best_frame),
+                   &image.nearestRanges(config_.motion.min_filter_half_window), &best->index});
   }
   return far;
 }

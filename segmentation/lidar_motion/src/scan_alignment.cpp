@@ -1,5 +1,4 @@
 #include <riw/lidar_motion/scan_alignment.hpp>
-#include <riw/slam/map/voxel_grid.hpp>
 #include <riw/slam/lidar/voxel_filter.hpp>
 
 #include <Eigen/Cholesky>
@@ -12,20 +11,9 @@
 namespace riw::lidar_motion {
 
 std::vector<Eigen::Vector3f> usablePoints(const PointCloud& scan, double min_range, double max_range, double voxel) {
-  // One pass, without a copy of the scan: a fresh 1.4 MB buffer a keyframe costs more in page
-  // faults than the downsampling itself. The same points as voxelDownsample of the usable ones.
-  std::vector<Eigen::Vector3f> points;
-  const float lo = static_cast<float>(min_range * min_range), hi = static_cast<float>(max_range * max_range);
-  const float inv = voxel > 0 ? static_cast<float>(1.0 / voxel) : 0.f;
-  slam::VoxelHashMap occupied(std::min<size_t>(scan.size(), 4096));
-  for (const Eigen::Vector3f& p : scan.xyz) {
-    if (!p.allFinite()) continue;
-    const float r2 = p.squaredNorm();
-    if (r2 < lo || r2 > hi) continue;
-    const auto index = static_cast<uint32_t>(points.size());
-    if (voxel <= 0 || occupied.insert(slam::lidar::voxelKey(p, inv), index) == index) points.push_back(p);
-  }
-  return points;
+  // The range band inside the downsampling, not a filtered copy first: a fresh 1.4 MB buffer a
+  // keyframe cost more in page faults than the downsampling itself.
+  return slam::lidar::voxelDownsample(scan.xyz, voxel, min_range, max_range);
 }
 
 AlignmentTarget::AlignmentTarget(const PointCloud& target, const ScanAlignmentConfig& config) : config_(config) {

@@ -15,19 +15,19 @@ std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<ui
   std::vector<Evidence> flags(candidates.size(), Evidence::kUnknown);
   if (!other.scan || other.scan->empty()) return flags;
   std::optional<slam::SphericalRangeImage> own;
-  if (!other.image) {
-    own.emplace(config.range_image);
-    for (const Eigen::Vector3f& p : other.scan->xyz) own->add(p);
+  if (!other.nearest) {
+    slam::SphericalRangeImage ranges(config.range_image);
+    for (const Eigen::Vector3f& p : other.scan->xyz) ranges.add(p);
+    own.emplace(ranges.minFiltered(config.min_filter_half_window));
   }
-  const slam::SphericalRangeImage& image = other.image ? *other.image : *own;
+  const slam::SphericalRangeImage& image = other.nearest ? *other.nearest : *own;
   const Eigen::Matrix3f R = other.T_other_t.rotation().cast<float>();
   const Eigen::Vector3f t = other.T_other_t.translation().cast<float>();
   for (size_t k = 0; k < candidates.size(); ++k) {
     const Eigen::Vector3f q = R * scan_t.xyz[candidates[k]] + t;
     const auto pixel = image.project(q);
     if (!pixel) continue;
-    const auto nearest = other.nearest ? other.nearest->rangeAt(pixel->row, pixel->col)
-                                       : image.minRangeAround(pixel->row, pixel->col, config.min_filter_half_window);
+    const auto nearest = image.rangeAt(pixel->row, pixel->col);  // the window's nearest return
     if (!nearest) continue;  // no return there: unknown, not free
     const double margin = std::max(config.see_through_margin, config.see_through_relative * pixel->range);
     if (*nearest > pixel->range + margin) flags[k] = Evidence::kSeenThrough;
@@ -150,6 +150,11 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
                                 const ScanMotionConfig& config, const std::vector<Eigen::Vector3f>& recently_moving) {
   ScanMotion out;
   out.moving.assign(scan_t.size(), 0);
+  const auto accept = [&out](std::vector<uint32_t>&& points, float score, bool tracked) {
+    out.clusters.push_back(std::move(points));
+    out.scores.push_back(score);
+    out.tracked.push_back(tracked);
+  };
   const std::vector<uint8_t> ground = slam::classifyGround(scan_t, config.ground);
   std::vector<uint32_t> candidates;
   const float max_sq = static_cast<float>(config.max_range * config.max_range);
@@ -178,24 +183,18 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
     if (const auto share = movingShare(scan_t, cluster, evidence, config)) {
-      out.scores.push_back(static_cast<float>(*share));
-      out.clusters.push_back(std::move(cluster));
-      out.tracked.push_back(0);
+      accept(std::move(cluster), static_cast<float>(*share), false);
       continue;
     }
     const Extent extent = extentOf(scan_t, cluster);
     if (carSized(extent, config) && !shift_neighbours.empty() &&
         shiftsAtOneVelocity(scan_t, cluster, shift_neighbours, config.shift)) {
-      out.scores.push_back(0.5f);
-      out.clusters.push_back(std::move(cluster));
-      out.tracked.push_back(0);
+      accept(std::move(cluster), 0.5f, false);
       ++out.shifted_clusters;
       continue;
     }
     if (movableSized(extent, config) && recent && carriesOn(scan_t, cluster, *recent, config)) {
-      out.scores.push_back(0.5f);
-      out.clusters.push_back(std::move(cluster));
-      out.tracked.push_back(1);
+      accept(std::move(cluster), 0.5f, true);
       continue;
     }
     if (extent.diagonal <= config.max_extent) continue;
@@ -216,11 +215,8 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
         const Eigen::Array2f p = scan_t.xyz[i].head<2>().array();
         if ((p >= lo).all() && (p <= hi).all()) part.push_back(i);
       }
-      if (const auto share = movingShare(scan_t, part, evidence, config)) {
-        out.scores.push_back(static_cast<float>(*share));
-        out.clusters.push_back(std::move(part));
-        out.tracked.push_back(0);
-      }
+      if (const auto share = movingShare(scan_t, part, evidence, config))
+        accept(std::move(part), static_cast<float>(*share), false);
     }
   }
   for (const std::vector<uint32_t>& c : out.clusters)

@@ -8,16 +8,14 @@ ScanStore::ScanStore(const slam::RangeImageGeometry& geometry, ProjectiveAlignme
     : geometry_(geometry), config_(config) {}
 
 ScanStore::Entry& ScanStore::hold(size_t frame, const PointCloud& scan, bool* kept) {
-  Entry& entry = entries_[frame];
+  const auto [it, inserted] = entries_.try_emplace(frame);
+  Entry& entry = it->second;
   // Byte-wise, so NaN points compare equal to themselves.
-  const bool same = entry.scan.xyz.size() == scan.xyz.size() &&
+  const bool same = !inserted && entry.scan.xyz.size() == scan.xyz.size() &&
                     (scan.xyz.empty() ||
                      std::memcmp(entry.scan.xyz.data(), scan.xyz.data(), scan.xyz.size() * sizeof(Eigen::Vector3f)) == 0);
-  if (kept) *kept = same && entry.index.has_value();  // a fresh entry has no index yet
-  if (same) {
-    if (!entry.index) entry.index.emplace(entry.scan);
-    return entry;
-  }
+  if (kept) *kept = same;
+  if (same) return entry;
   recycle(entry);
   entry.T_world.reset();
   entry.T_this_previous.reset();
@@ -27,7 +25,6 @@ ScanStore::Entry& ScanStore::hold(size_t frame, const PointCloud& scan, bool* ke
     spare_points_.pop_back();
   }
   entry.scan.xyz.assign(scan.xyz.begin(), scan.xyz.end());  // within the recycled capacity
-  entry.index.emplace(entry.scan);
   return entry;
 }
 
@@ -63,7 +60,7 @@ void ScanStore::clear() {
 
 void ScanStore::recycle(Entry& entry) {
   if (entry.image) spare_images_.push_back(std::move(entry.image));
-  entry.index.reset();
+  entry.index.reset();  // built again over the new points when first asked for
   if (entry.scan.xyz.capacity() > 0) spare_points_.push_back(std::move(entry.scan.xyz));
   entry.scan.xyz.clear();
 }

@@ -16,11 +16,20 @@ uint64_t voxelKey(const Eigen::Vector3f& p, float inv_voxel_size) {
   return (axis(p.x()) << 42) | (axis(p.y()) << 21) | axis(p.z());
 }
 
-std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>& points, double voxel_size) {
+std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>& points, double voxel_size,
+                                             double min_range, double max_range) {
+  const bool banded = min_range > 0.0 || max_range < std::numeric_limits<double>::infinity();
+  const float lo = static_cast<float>(min_range * min_range);
+  const float hi = max_range < std::numeric_limits<double>::infinity() ? static_cast<float>(max_range * max_range)
+                                                                       : std::numeric_limits<float>::infinity();
+  const auto inBand = [&](const Eigen::Vector3f& p) {
+    const float r2 = p.squaredNorm();
+    return r2 >= lo && r2 <= hi;  // false for NaN
+  };
   std::vector<uint32_t> kept;
   if (voxel_size <= 0) {
-    kept.resize(points.size());
-    std::iota(kept.begin(), kept.end(), 0u);
+    for (uint32_t i = 0; i < points.size(); ++i)
+      if (!banded || inBand(points[i])) kept.push_back(i);
     return kept;
   }
   const float inv = static_cast<float>(1.0 / voxel_size);
@@ -29,15 +38,17 @@ std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>&
   VoxelHashMap occupied(std::min<size_t>(points.size(), 4096));
   kept.reserve(std::min<size_t>(points.size(), 16384));
   for (size_t i = 0; i < points.size(); ++i) {
+    if (banded && !inBand(points[i])) continue;
     const auto index = static_cast<uint32_t>(kept.size());
     if (occupied.insert(voxelKey(points[i], inv), index) == index) kept.push_back(static_cast<uint32_t>(i));
   }
   return kept;
 }
 
-std::vector<Eigen::Vector3f> voxelDownsample(const std::vector<Eigen::Vector3f>& points, double voxel_size) {
+std::vector<Eigen::Vector3f> voxelDownsample(const std::vector<Eigen::Vector3f>& points, double voxel_size,
+                                             double min_range, double max_range) {
   std::vector<Eigen::Vector3f> out;
-  for (uint32_t i : voxelDownsampleIndices(points, voxel_size)) out.push_back(points[i]);
+  for (uint32_t i : voxelDownsampleIndices(points, voxel_size, min_range, max_range)) out.push_back(points[i]);
   return out;
 }
 

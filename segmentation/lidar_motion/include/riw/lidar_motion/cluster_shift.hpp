@@ -71,6 +71,8 @@ class LazyColumnIndex {
     if (!index_) index_.emplace(*scan_);
     return *index_;
   }
+  /// Forgets the index (the scan's points changed).
+  void reset() { index_.reset(); }
 
  private:
   const PointCloud* scan_;

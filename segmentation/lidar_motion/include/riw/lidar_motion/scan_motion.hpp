@@ -66,11 +66,9 @@ struct NeighbourScan {
   const PointCloud* scan = nullptr;
   SE3 T_other_t;
   double dt = 0;  // frames from t to the neighbour (t+1: 1, t-3: -3); 0 = unknown (no shift test)
-  // The scan's range image (geometry of ScanMotionConfig::range_image) when the caller built it
-  // already (the segmenter's ICP pairs points in it); null: seenThrough builds one.
-  const slam::SphericalRangeImage* image = nullptr;
-  // image->minFiltered(ScanMotionConfig::min_filter_half_window) when the caller keeps it (the
-  // segmenter's NeighbourImage::nearestRanges); null: the window is searched per point.
+  // The scan's range image (geometry of ScanMotionConfig::range_image) min-filtered over
+  // min_filter_half_window, when the caller keeps it (the segmenter's
+  // NeighbourImage::nearestRanges serves several keyframes); null: seenThrough builds it.
   const slam::SphericalRangeImage* nearest = nullptr;
   // Its column index for the cluster-shift test when the caller keeps one (the segmenter's kept
   // scans serve several keyframes); null: built here when a cluster first needs it.

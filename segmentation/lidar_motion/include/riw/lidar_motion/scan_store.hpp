@@ -24,8 +24,11 @@ class ScanStore {
     std::optional<SE3> T_world;          // set when it was a keyframe: a far neighbour for later ones
     std::optional<SE3> T_this_previous;  // frame-1's pose in this frame, refined by keyframe frame-1's ICP
     std::vector<Eigen::Vector3f> moving;  // as a keyframe: the points its tests (not tracking) found moving
-    std::unique_ptr<NeighbourImage> image;     // built on first use
-    std::optional<LazyColumnIndex> index;      // over `scan`
+    std::unique_ptr<NeighbourImage> image;  // built on first use
+    LazyColumnIndex index{scan};
+    Entry() = default;
+    Entry(const Entry&) = delete;  // image and index point at `scan`: the entry stays put
+    Entry& operator=(const Entry&) = delete;
   };
 
   ScanStore(const slam::RangeImageGeometry& geometry, ProjectiveAlignmentConfig config);

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace riw::slam::lidar {
@@ -12,9 +13,15 @@ namespace riw::slam::lidar {
 uint64_t voxelKey(const Eigen::Vector3f& p, float inv_voxel_size);
 
 /// Indices (ascending) of the points kept, one per occupied voxel. voxel_size <= 0 keeps all.
-std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>& points, double voxel_size);
+/// With a range band, only the points whose distance from the origin lies in [min_range,
+/// max_range] take part (non-finite points never do): the first of each voxel among them.
+std::vector<uint32_t> voxelDownsampleIndices(const std::vector<Eigen::Vector3f>& points, double voxel_size,
+                                             double min_range = 0.0,
+                                             double max_range = std::numeric_limits<double>::infinity());
 
 /// The kept points themselves.
-std::vector<Eigen::Vector3f> voxelDownsample(const std::vector<Eigen::Vector3f>& points, double voxel_size);
+std::vector<Eigen::Vector3f> voxelDownsample(const std::vector<Eigen::Vector3f>& points, double voxel_size,
+                                             double min_range = 0.0,
+                                             double max_range = std::numeric_limits<double>::infinity());
 
 }  // namespace riw::slam::lidar
