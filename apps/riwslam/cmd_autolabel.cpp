@@ -1,7 +1,9 @@
 // riwslam autolabel: moving-object labels for a sequence without any, from LiDAR motion alone.
 //   riwslam autolabel --sequence DIR/sequences/XX [--poses P.txt] --out DIR [--no-progress]
 // Every scan is tested against the scans t +- 1, 2, 3, 5, 8, 12 at the sequence's poses (given,
-// or estimated first by the pipeline's LiDAR odometry), riw/lidar_motion/autolabel.hpp. Writes:
+// or estimated first by the pipeline's LiDAR odometry), then tracked in both time directions
+// (frame t takes the clusters that carry on what the tests found in t-3 .. t+3),
+// riw/lidar_motion/autolabel.hpp. Writes:
 //   DIR/labels/NNNNNN.label        SemanticKITTI format: 252 (moving-car) on moving points, else 0
 //   DIR/moving_masks_2/NNNNNN.png  16-bit instance ids of image_2 (the moving clusters projected)
 //   DIR/overlay/NNNNNN.png         every 10th frame: image_2 with the masks tinted
@@ -9,8 +11,8 @@
 //                                  DIR as real images with pseudo masks
 //   DIR/poses.txt                  the poses used (KITTI, camera 0)
 //   DIR/autolabel.json             {frames, moving_points, instances, poses}
-// Each frame's files are written atomically as it finishes; Ctrl-C stops after the current
-// frame with autolabel.json.partial (exit 130); a complete run removes a stale .partial.
+// Each frame's files are written atomically once the 3 frames after it are tested; Ctrl-C stops
+// after the current frame with autolabel.json.partial (exit 130); a complete run removes a stale .partial.
 #include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
 #include <riw/core/interrupt.hpp>
@@ -103,8 +105,28 @@ int runAutolabel(const AutolabelOptions& o) {
     j["poses"] = o.poses.empty() ? "estimated (LiDAR odometry)" : o.poses;
     return j.dump(2) + "\n";
   };
-  const std::string json_path = o.out + "/autolabel.json";
   Progress bar("autolabel " + seq.name(), seq.size(), o.progress);
+  lidar_motion::TwoWayTracker tracker(config.motion, config.track_frames);
+  const auto write = [&](const lidar_motion::TwoWayTracker::Frame& frame) {
+    const size_t t = frame.index;
+    std::vector<uint32_t> labels(frame.motion.moving.size(), 0);
+    for (size_t i = 0; i < labels.size(); ++i)
+      if (frame.motion.moving[i]) labels[i] = 252, ++moving_points;
+    kitti::writeLabels(o.out + "/labels/" + kitti::frameName(t) + ".label", labels);
+    if (images) {
+      const std::string image_path = seq.imagePath(t);
+      const cv::Mat image = cv::imread(image_path, cv::IMREAD_COLOR);
+      if (image.empty()) throwFileError(image_path, 0, "cannot read the image");
+      const InstanceMasks masks = lidar_motion::clusterMasks(frame.scan, frame.motion, seq.calibration(), image.size(), mask_config);
+      instances += masks.scores.size();
+      const std::string name = kitti::frameName(t) + ".png";
+      writeImageAtomic(o.out + "/moving_masks_2/" + name, masks.ids);
+      if (t % 10 == 0) writeImageAtomic(o.out + "/overlay/" + name, renderInstanceOverlay(image, masks.ids));
+    }
+    ++done;
+    bar.tick();
+  };
+  const std::string json_path = o.out + "/autolabel.json";
   for (size_t t = 0; t < seq.size(); ++t) {
     if (interrupt.interrupted()) {
       const std::string text = summary(done);
@@ -118,24 +140,10 @@ int runAutolabel(const AutolabelOptions& o) {
       it = it->first < used.front() ? window.erase(it) : std::next(it);
     for (size_t k : used)
       if (!window.count(k)) window.emplace(k, seq.load(k, scan_only).scan);
-    const lidar_motion::ScanMotion motion = lidar_motion::labelFrame(t, seq.size(), scan, poses, config);
-    std::vector<uint32_t> labels(motion.moving.size(), 0);
-    for (size_t i = 0; i < labels.size(); ++i)
-      if (motion.moving[i]) labels[i] = 252, ++moving_points;
-    kitti::writeLabels(o.out + "/labels/" + kitti::frameName(t) + ".label", labels);
-    if (images) {
-      const std::string image_path = seq.imagePath(t);
-      const cv::Mat image = cv::imread(image_path, cv::IMREAD_COLOR);
-      if (image.empty()) throwFileError(image_path, 0, "cannot read the image");
-      const InstanceMasks masks = lidar_motion::clusterMasks(window.at(t), motion, seq.calibration(), image.size(), mask_config);
-      instances += masks.scores.size();
-      const std::string name = kitti::frameName(t) + ".png";
-      writeImageAtomic(o.out + "/moving_masks_2/" + name, masks.ids);
-      if (t % 10 == 0) writeImageAtomic(o.out + "/overlay/" + name, renderInstanceOverlay(image, masks.ids));
-    }
-    ++done;
-    bar.tick();
+    lidar_motion::ScanMotion motion = lidar_motion::labelFrame(t, seq.size(), scan, poses, config);
+    for (const auto& frame : tracker.push({t, window.at(t), std::move(motion)}, poses[t])) write(frame);
   }
+  for (const auto& frame : tracker.finish()) write(frame);
   bar.done();
   const std::string text = summary(done);
   writeBytesAtomic(json_path, text.data(), text.size());

@@ -84,7 +84,9 @@ TEST(CliAutolabelKitti, CreepingCarsOfKittiMini08AreFoundByTheirShift) {
   // kitti-mini 08 at poses from the LiDAR odometry: its cars creep (0.6 m/s) or stand (the
   // largest "moving" car, 43 % of the moving points, stays within 3 cm over the 10 frames), and
   // scans a frame apart hardly see through them. The cluster-shift test took the labels' IoU
-  // from 7.4 to 23.6 % (01 72.0, 05 62.9, 07 16.0 unchanged); the limit is 1/1.5 of it.
+  // from 7.4 to 23.6 % (01 72.0, 05 62.9, 07 16.0 unchanged), tracking in both time directions
+  // to 45.1 % (a car found in frames 0-2 and 8 by the tests is labelled in all ten; 01 79.8 ->
+  // 82.0, 05 and 07 unchanged); the limit is about 1/1.5 of it.
   RIW_REQUIRE_DATA("kitti-mini/sequences/08");
   TempDir tmp;
   const std::string seq = test::sharedData("kitti-mini/sequences/08");
@@ -94,7 +96,7 @@ TEST(CliAutolabelKitti, CreepingCarsOfKittiMini08AreFoundByTheirShift) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json k = nlohmann::json::parse(r.out)["subsets"]["kitti"];
   std::printf("kitti-mini 08 autolabel: moving-point IoU %.1f %%\n", k["moving_iou"].get<double>());
-  EXPECT_GE(k["moving_iou"].get<double>(), 15.7) << r.out;
+  EXPECT_GE(k["moving_iou"].get<double>(), 30.0) << r.out;
 }
 
 TEST_F(CliAutolabel, BadInputIsOneLineNamingTheFile) {

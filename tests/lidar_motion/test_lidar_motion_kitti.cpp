@@ -105,14 +105,26 @@ TEST(LidarMotionKitti, AutolabelWithBothTimeDirections) {
       poses.push_back(Tr.inverse() * cam0.at(i) * Tr);
       scans.push_back(seq.load(i).scan);
     }
-    MovingPointCounts c;
-    for (size_t t = 0; t < scans.size(); ++t)
-      c += countMovingPoints(scans[t].label,
-                             labelFrame(t, scans.size(), [&](size_t i) -> const PointCloud& { return scans[i]; }, poses).moving);
+    MovingPointCounts tests_only, c;
+    const AutolabelConfig config;
+    TwoWayTracker tracker(config.motion, config.track_frames);
+    std::vector<TwoWayTracker::Frame> labelled;
+    for (size_t t = 0; t < scans.size(); ++t) {
+      ScanMotion m = labelFrame(t, scans.size(), [&](size_t i) -> const PointCloud& { return scans[i]; }, poses, config);
+      tests_only += countMovingPoints(scans[t].label, m.moving);
+      for (auto& f : tracker.push({t, scans[t], std::move(m)}, poses[t])) labelled.push_back(std::move(f));
+    }
+    for (auto& f : tracker.finish()) labelled.push_back(std::move(f));
+    ASSERT_EQ(labelled.size(), scans.size());
+    for (const auto& f : labelled) c += countMovingPoints(scans[f.index].label, f.motion.moving);
+    std::printf("kitti-mini %s autolabel, tests alone: moving-point IoU %.1f %% (FP %zu)\n", name.c_str(),
+                100.0 * tests_only.iou(), tests_only.false_positives);
     std::printf("kitti-mini %s autolabel: moving-point IoU %.1f %% (TP %zu, FP %zu, FN %zu)\n", name.c_str(),
                 100.0 * c.iou(), c.true_positives, c.false_positives, c.false_negatives);
-    // Measured: 01 73.0 % (FP 236), 05 62.9 % (FP 12); limits at 1/1.5.
-    EXPECT_GE(c.iou(), name == "01" ? 0.48 : 0.42) << name;
+    // Measured at ground-truth poses: 01 81.0 % by the tests, 83.2 % tracked (FP 236 -> 281);
+    // 05 88.9 % both (FP 15). Limits at about 1/1.25; tracking must not lose.
+    EXPECT_GE(c.iou(), name == "01" ? 0.66 : 0.71) << name;
+    EXPECT_GE(c.iou(), tests_only.iou()) << name;
     if (name == "05") {
       EXPECT_LE(c.false_positives, 100u);
     }

@@ -144,6 +144,43 @@ bool carriesOn(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, c
   return tried > 0 && static_cast<double>(near) >= config.track_overlap * static_cast<double>(tried);
 }
 
+/// The points that may move: finite, off the ground, within max_range.
+std::vector<uint32_t> candidatePoints(const PointCloud& scan_t, const ScanMotionConfig& config) {
+  const std::vector<uint8_t> ground = slam::classifyGround(scan_t, config.ground);
+  std::vector<uint32_t> candidates;
+  const float max_sq = static_cast<float>(config.max_range * config.max_range);
+  for (uint32_t i = 0; i < scan_t.size(); ++i)
+    if (!ground[i] && scan_t.xyz[i].allFinite() && scan_t.xyz[i].squaredNorm() < max_sq) candidates.push_back(i);
+  return candidates;
+}
+
+/// The parts of a cluster larger than a car around `seeds` (some of its points): the seeds
+/// clustered at patch_tolerance, each patch with the cluster's points in its footprint padded by
+/// patch_padding. Patches of fewer than min_flagged_points seeds are dropped.
+std::vector<std::vector<uint32_t>> partsAround(const PointCloud& scan_t, const std::vector<uint32_t>& cluster,
+                                               const std::vector<uint32_t>& seeds, const ScanMotionConfig& config) {
+  std::vector<std::vector<uint32_t>> parts;
+  if (seeds.size() < config.min_flagged_points) return parts;
+  const slam::VoxelClusterer patches(scan_t.xyz, seeds, config.patch_tolerance);
+  for (const std::vector<uint32_t>& patch : patches.allClusters(config.min_flagged_points)) {
+    const Extent e = extentOf(scan_t, patch);
+    const Eigen::Array2f lo = e.lo.head<2>().array() - static_cast<float>(config.patch_padding);
+    const Eigen::Array2f hi = e.hi.head<2>().array() + static_cast<float>(config.patch_padding);
+    std::vector<uint32_t>& part = parts.emplace_back();
+    for (uint32_t i : cluster) {
+      const Eigen::Array2f p = scan_t.xyz[i].head<2>().array();
+      if ((p >= lo).all() && (p <= hi).all()) part.push_back(i);
+    }
+  }
+  return parts;
+}
+
+void accept(ScanMotion& out, std::vector<uint32_t>&& points, float score, bool tracked) {
+  out.clusters.push_back(std::move(points));
+  out.scores.push_back(score);
+  out.tracked.push_back(tracked);
+}
+
 }  // namespace
 
 ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
@@ -151,15 +188,9 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
   ScanMotion out;
   out.moving.assign(scan_t.size(), 0);
   const auto accept = [&out](std::vector<uint32_t>&& points, float score, bool tracked) {
-    out.clusters.push_back(std::move(points));
-    out.scores.push_back(score);
-    out.tracked.push_back(tracked);
+    lidar_motion::accept(out, std::move(points), score, tracked);
   };
-  const std::vector<uint8_t> ground = slam::classifyGround(scan_t, config.ground);
-  std::vector<uint32_t> candidates;
-  const float max_sq = static_cast<float>(config.max_range * config.max_range);
-  for (uint32_t i = 0; i < scan_t.size(); ++i)
-    if (!ground[i] && scan_t.xyz[i].allFinite() && scan_t.xyz[i].squaredNorm() < max_sq) candidates.push_back(i);
+  const std::vector<uint32_t> candidates = candidatePoints(scan_t, config);
   // Votes of the neighbours per candidate, then one verdict per point.
   std::vector<uint16_t> through(scan_t.size(), 0), consistent(scan_t.size(), 0);
   for (const NeighbourScan& n : neighbours) {
@@ -204,24 +235,31 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
     std::vector<uint32_t> seen_through;
     for (uint32_t i : cluster)
       if (evidence[i] == Evidence::kSeenThrough) seen_through.push_back(i);
-    if (seen_through.size() < config.min_flagged_points) continue;
-    const slam::VoxelClusterer patches(scan_t.xyz, seen_through, config.patch_tolerance);
-    for (const std::vector<uint32_t>& patch : patches.allClusters(config.min_flagged_points)) {
-      const Extent e = extentOf(scan_t, patch);
-      const Eigen::Array2f lo = e.lo.head<2>().array() - static_cast<float>(config.patch_padding);
-      const Eigen::Array2f hi = e.hi.head<2>().array() + static_cast<float>(config.patch_padding);
-      std::vector<uint32_t> part;
-      for (uint32_t i : cluster) {
-        const Eigen::Array2f p = scan_t.xyz[i].head<2>().array();
-        if ((p >= lo).all() && (p <= hi).all()) part.push_back(i);
-      }
+    for (std::vector<uint32_t>& part : partsAround(scan_t, cluster, seen_through, config))
       if (const auto share = movingShare(scan_t, part, evidence, config))
         accept(std::move(part), static_cast<float>(*share), false);
-    }
   }
   for (const std::vector<uint32_t>& c : out.clusters)
     for (uint32_t i : c) out.moving[i] = 1;
   return out;
+}
+
+size_t addTrackedClusters(const PointCloud& scan_t, const std::vector<Eigen::Vector3f>& moving_nearby,
+                          const ScanMotionConfig& config, ScanMotion& motion) {
+  if (moving_nearby.empty()) return 0;
+  const slam::lidar::KdTree nearby(moving_nearby);
+  const slam::VoxelClusterer clusterer(scan_t.xyz, candidatePoints(scan_t, config), config.cluster_tolerance);
+  size_t added = 0;
+  // Clusters larger than a car are not split here: around a tracked person the parts take in the
+  // wall behind (kitti-mini 07: +485 true and +804 false moving points; 08: +760 false ones).
+  for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
+    if (std::any_of(cluster.begin(), cluster.end(), [&](uint32_t i) { return motion.moving[i] != 0; })) continue;
+    if (!movableSized(extentOf(scan_t, cluster), config) || !carriesOn(scan_t, cluster, nearby, config)) continue;
+    for (uint32_t i : cluster) motion.moving[i] = 1;
+    accept(motion, std::move(cluster), 0.5f, true);
+    ++added;
+  }
+  return added;
 }
 
 }  // namespace riw::lidar_motion

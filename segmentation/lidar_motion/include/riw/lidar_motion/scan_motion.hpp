@@ -102,4 +102,11 @@ std::vector<Evidence> seenThrough(const PointCloud& scan_t, const std::vector<ui
 ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<NeighbourScan>& neighbours,
                                 const ScanMotionConfig& config, const std::vector<Eigen::Vector3f>& recently_moving = {});
 
+/// Offline tracking: adds to `motion` the movable-sized clusters of scan t without a moving
+/// point yet that carry on `moving_nearby` (points in scan t's frame that other frames found
+/// moving by their tests, as recently_moving above, but from both time directions). Returns how
+/// many clusters it added (marked tracked).
+size_t addTrackedClusters(const PointCloud& scan_t, const std::vector<Eigen::Vector3f>& moving_nearby,
+                          const ScanMotionConfig& config, ScanMotion& motion);
+
 }  // namespace riw::lidar_motion
