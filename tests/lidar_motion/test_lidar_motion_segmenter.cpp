@@ -108,6 +108,45 @@ TEST(LidarMotionSegmenter, LeavesAParkedCarAlone) {
   EXPECT_EQ(cv::countNonZero(m.ids), 0);
 }
 
+TEST(LidarMotionSegmenter, ALaterScanFindsACarTooSlowForTheNextOne) {
+  // The car drives away 0.35 m per frame, the ego car drives 1 m: frame t+1 sees it 0.35 m on,
+  // within the see-through margin (0.5 m); frame t+2 (the pipeline's segmentation_lookahead 2)
+  // sees 0.7 m through where it was.
+  const auto car_at = [](float frame) {
+    const float x = 12.f + 0.35f * frame;
+    return Box{{x, -1.f, 0.f}, {x + 4.f, 1.f, 1.5f}};
+  };
+  const PointCloud t = castScan(0.f, {car_at(0.f)});
+  const PointCloud t1 = castScan(1.f, {car_at(1.f)});
+  const PointCloud t2 = castScan(2.f, {car_at(2.f)});
+  SegmentationContext ctx;
+  ctx.scan = &t;
+  ctx.next_scan = &t1;
+  ctx.T_t_t1 = poseAt(0.f).inverse() * poseAt(1.f);
+  ctx.frame = 0;
+  LidarMotionSegmenterConfig config = exactPoses();
+  config.track_frames = 0;
+  const auto flagged = [&](const SegmentationContext& c) {
+    LidarMotionSegmenter segmenter(config);
+    const InstanceMasks m = segmenter.segment(cv::Mat(), cv::Mat(), c);
+    size_t n = 0, on_car = 0;
+    for (size_t i = 0; i < t.size(); ++i) {
+      n += m.moving_points[i];
+      on_car += m.moving_points[i] && onBox(t.xyz[i], car_at(0.f));
+    }
+    return std::make_pair(n, on_car);
+  };
+  EXPECT_EQ(flagged(ctx).first, 0u);
+  ctx.later_scans = {&t2};
+  ctx.T_t_later = {poseAt(0.f).inverse() * poseAt(2.f)};
+  const auto [n, on_car] = flagged(ctx);
+  EXPECT_GT(on_car, 100u);
+  EXPECT_EQ(on_car, n);
+  // Without the caller's pose of t+2 it follows at t -> t+1's velocity (exact here).
+  ctx.T_t_later.clear();
+  EXPECT_EQ(flagged(ctx).second, on_car);
+}
+
 TEST(LidarMotionSegmenter, SaysWhatItNeedsAndRejectsAContextWithout) {
   LidarMotionSegmenter segmenter;
   EXPECT_TRUE(segmenter.needs().neighbour_scans);

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <functional>
 #include <optional>
 #include <thread>
 
@@ -139,6 +140,7 @@ TEST(Pipeline, ConfigSectionsAndUnknownKeys) {
   ConfigReader reader = ConfigReader::fromString(R"(
 mode: lidar
 max_segmentation_lag: 4
+segmentation_lookahead: 2
 deterministic_masks: true
 keyframes: {max_interval: 3}
 fusion: {resolution: 0.3, moving: {enabled: false}}
@@ -148,6 +150,7 @@ fusion: {resolution: 0.3, moving: {enabled: false}}
   reader.finish();
   EXPECT_EQ(c.mode, PipelineMode::kLidar);
   EXPECT_EQ(c.max_segmentation_lag, 4);
+  EXPECT_EQ(c.segmentation_lookahead, 2);
   EXPECT_EQ(c.keyframes.max_interval, 3);
   EXPECT_DOUBLE_EQ(c.fusion.resolution, 0.3);
   EXPECT_TRUE(c.deterministic_masks);
@@ -183,6 +186,8 @@ class ScanRecordingSegmenter final : public MotionSegmenter {
  public:
   struct Call {
     size_t scan_points = 0, previous_points = 0, next_points = 0;
+    std::vector<size_t> later_points;
+    std::vector<SE3> T_t_later;
     std::optional<SE3> T_t_tm1, T_t_t1, T_world_t;
     std::optional<size_t> frame;
   };
@@ -198,6 +203,8 @@ class ScanRecordingSegmenter final : public MotionSegmenter {
     c.scan_points = ctx.scan ? ctx.scan->size() : 0;
     c.previous_points = ctx.previous_scan ? ctx.previous_scan->size() : 0;
     c.next_points = ctx.next_scan ? ctx.next_scan->size() : 0;
+    for (const PointCloud* later : ctx.later_scans) c.later_points.push_back(later ? later->size() : 0);
+    c.T_t_later = ctx.T_t_later;
     c.T_t_tm1 = ctx.T_t_tm1;
     c.T_t_t1 = ctx.T_t_t1;
     c.T_world_t = ctx.T_world_t;
@@ -210,6 +217,12 @@ class ScanRecordingSegmenter final : public MotionSegmenter {
   std::vector<Call>* calls_;  // written from the segmentation thread, read after finish()
 };
 
+/// T_world_velo of frame i from the sequence's ground truth (camera 0 poses).
+std::function<SE3(size_t)> veloGroundTruth(const std::string& seq_name, const KittiSequence& seq) {
+  const SE3 Tr = seq.calibration().T_cam0_velo;
+  return [gt = groundTruth(seq_name), Tr](size_t i) { return Tr.inverse() * gt.at(i) * Tr; };
+}
+
 TEST(Pipeline, GivesASegmenterThatAsksTheNeighbourScansAndTheirPoses) {
   RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/poses/01.txt");
   std::vector<ScanRecordingSegmenter::Call> calls;
@@ -217,9 +230,7 @@ TEST(Pipeline, GivesASegmenterThatAsksTheNeighbourScansAndTheirPoses) {
   ASSERT_EQ(calls.size(), r.keyframes.size());
   ASSERT_GE(calls.size(), 3u);
   const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
-  const std::vector<SE3> gt = groundTruth("01");
-  const SE3 Tr = seq.calibration().T_cam0_velo;
-  const auto velo = [&](size_t i) { return Tr.inverse() * gt.at(i) * Tr; };
+  const auto velo = veloGroundTruth("01", seq);
   for (size_t k = 0; k < calls.size(); ++k) {
     const size_t t = r.keyframes[k].frame;
     EXPECT_GT(calls[k].scan_points, 100000u);
@@ -230,7 +241,9 @@ TEST(Pipeline, GivesASegmenterThatAsksTheNeighbourScansAndTheirPoses) {
       const SE3 relative = calls[k - 1].T_world_t->inverse() * *calls[k].T_world_t;
       EXPECT_LT(((velo(s).inverse() * velo(t)).inverse() * relative).translation().norm(), 0.3) << "keyframe " << t;
     }
-    if (t + 1 < seq.size()) EXPECT_GT(calls[k].next_points, 100000u) << "keyframe " << t;
+    if (t + 1 < seq.size()) {
+      EXPECT_GT(calls[k].next_points, 100000u) << "keyframe " << t;
+    }
     if (t == 0) {
       EXPECT_EQ(calls[k].previous_points, 0u);
       continue;
@@ -250,6 +263,42 @@ TEST(Pipeline, GivesASegmenterThatAsksTheNeighbourScansAndTheirPoses) {
       EXPECT_LT((truth_next.inverse() * *calls[k].T_t_t1).translation().norm(), 0.3) << "keyframe " << t;
     }
   }
+}
+
+TEST(Pipeline, LooksFurtherAheadForASegmenterThatNeedsScansWhenConfigured) {
+  // segmentation_lookahead 3: keyframe t's request waits for frame t+3 and carries the scans of
+  // t+1 (next), t+2 and t+3 (later), with poses: tracked ones for the frames tracked by then
+  // (t+1, t+2), constant velocity for t+3. Near the end of the sequence, what there is.
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/poses/01.txt");
+  std::vector<ScanRecordingSegmenter::Call> calls;
+  PipelineConfig config;
+  config.segmentation_lookahead = 3;
+  const RunResult r = runOn("01", std::make_unique<ScanRecordingSegmenter>(&calls), PipelineMode::kVisualLidar, config);
+  ASSERT_EQ(calls.size(), r.keyframes.size());
+  ASSERT_GE(calls.size(), 2u);
+  const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
+  const auto velo = veloGroundTruth("01", seq);
+  for (size_t k = 0; k < calls.size(); ++k) {
+    const size_t t = r.keyframes[k].frame;
+    const size_t expected_later = t + 2 < seq.size() ? std::min<size_t>(2, seq.size() - t - 2) : 0;
+    ASSERT_EQ(calls[k].later_points.size(), expected_later) << "keyframe " << t;
+    for (size_t j = 0; j < expected_later; ++j) {
+      EXPECT_EQ(calls[k].later_points[j], seq.load(t + 2 + j).scan.size()) << "keyframe " << t;
+      ASSERT_EQ(calls[k].T_t_later.size(), expected_later) << "keyframe " << t;
+      // Visual tracking before the LiDAR refinement, on a highway (2.5-3 m per frame): measured
+      // up to 0.18 m off for a tracked frame, 0.38 m for t+3 at constant velocity; limits ~1.5x.
+      const SE3 truth = velo(t).inverse() * velo(t + 2 + j);
+      EXPECT_LT((truth.inverse() * calls[k].T_t_later[j]).translation().norm(), j == 0 ? 0.3 : 0.6)
+          << "keyframe " << t << " +" << 2 + j;
+    }
+    if (t + 1 < seq.size()) {
+      EXPECT_EQ(calls[k].next_points, seq.load(t + 1).scan.size()) << "keyframe " << t;
+      ASSERT_TRUE(calls[k].T_t_t1) << "keyframe " << t;
+      const SE3 truth = velo(t).inverse() * velo(t + 1);
+      EXPECT_LT((truth.inverse() * *calls[k].T_t_t1).translation().norm(), 0.3) << "keyframe " << t;  // tracked
+    }
+  }
+  EXPECT_EQ(PipelineConfig{}.segmentation_lookahead, 1);
 }
 
 }  // namespace

@@ -194,6 +194,20 @@ InstanceMasks LidarMotionSegmenter::segment(const cv::Mat& image_t, const cv::Ma
     if (next && refines(ctx.T_t_t1)) next->T_this_previous = T_t1_t;  // keyframe t+1's previous pose
     neighbours.push_back({&image->scan(), T_t1_t, 1.0, &image->nearestRanges(config_.motion.min_filter_half_window),
                           next ? &next->index : nullptr});
+    // Frames t+2, ... (the caller's lookahead): each from the caller's pose or at the velocity
+    // of the one before, refined as the near ones. Kept by frame like t+1 (they need the index).
+    SE3 T_t_last = T_t1_t.inverse(), step = T_t1_t.inverse();
+    for (size_t k = 0; ctx.frame && k < ctx.later_scans.size(); ++k) {
+      if (!ctx.later_scans[k]) break;
+      ScanStore::Entry& later = store_.hold(*ctx.frame + 2 + k, *ctx.later_scans[k]);
+      const NeighbourImage& later_image = store_.image(later);
+      const std::optional<SE3> given = k < ctx.T_t_later.size() ? std::optional<SE3>(ctx.T_t_later[k]) : std::nullopt;
+      const SE3 T_k_t = neighbourPose(later_image, source, scan, target, given, T_t_last * step, config_);
+      step = T_t_last.inverse() * T_k_t.inverse();
+      T_t_last = T_k_t.inverse();
+      neighbours.push_back({&later_image.scan(), T_k_t, static_cast<double>(2 + k),
+                            &later_image.nearestRanges(config_.motion.min_filter_half_window), &later.index});
+    }
   }
   std::optional<SE3> T_tm1_t;
   if (ctx.previous_scan) {

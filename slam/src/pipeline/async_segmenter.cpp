@@ -109,6 +109,8 @@ void AsyncSegmenter::workerLoop() {
       ctx.next_scan = req.next_scan.get();
       ctx.T_t_tm1 = req.T_t_tm1;
       ctx.T_t_t1 = req.T_t_t1;
+      for (const auto& later : req.later_scans) ctx.later_scans.push_back(later.get());
+      ctx.T_t_later = req.T_t_later;
       ctx.frame = req.keyframe_id;
       ctx.T_world_t = req.T_world_t;
       res.masks = segmenter_->segment(req.image_t, req.image_t1, ctx);

@@ -53,6 +53,7 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   root.getChoice("segmentation_policy", policy, {"wait", "async"});
   c.segmentation_policy = parseSegmentationPolicy(policy);
   root.get("max_segmentation_lag", c.max_segmentation_lag, 0, 1000);
+  root.get("segmentation_lookahead", c.segmentation_lookahead, 1, 10);
   root.get("max_mask_wait_ms", c.max_mask_wait_ms, 0.0, 1e6);
   root.get("max_mask_lag", c.max_mask_lag, 0, 1000);
   root.get("fusion_niceness", c.fusion_niceness, 0, 19);
@@ -317,13 +318,23 @@ struct Pipeline::Impl {
     last_scan_frame = frame;
   }
 
-  /// `next_scan`: frame t+1's scan when the segmenter needs it (null at the end of the sequence).
+  /// Whether keyframe p holds frame `f` back for segmentation_lookahead (and did, when true).
+  bool holdForLookahead(PendingKeyframe& p, const PipelineFrame& f) {
+    if (!segmenterNeedsScans() || static_cast<int>(p.following.size()) + 1 >= config.segmentation_lookahead) return false;
+    p.following.push_back({f.image, std::make_shared<const PointCloud>(f.scan)});
+    return true;
+  }
+
+  /// Sends keyframe p's request. `next_image`, `next_scan`: the frame after the frames p holds
+  /// (null at the end of the sequence); with segmentation_lookahead 1 that is frame t+1.
   void submit(PendingKeyframe& p, const cv::Mat& next_image, const PointCloud* next_scan = nullptr) {
     if (!segmenter) return;
+    std::vector<PendingKeyframe::Following> after = std::move(p.following);
+    if (next_scan) after.push_back({next_image, std::make_shared<const PointCloud>(*next_scan)});
     SegmentationRequest req;
     req.keyframe_id = p.frame;
     req.image_t = p.image;
-    req.image_t1 = next_image;
+    req.image_t1 = after.empty() ? next_image : after.front().image;
     req.gt_moving_mask = p.gt_mask;
     req.scan = p.scan;
     req.calib = std::make_shared<KittiCalibration>(calib);
@@ -331,11 +342,25 @@ struct Pipeline::Impl {
       req.previous_scan = p.previous_scan;
       req.T_t_tm1 = p.T_t_tm1;
       req.T_world_t = p.T_world_velo;
-      if (next_scan) {
-        req.next_scan = std::make_shared<const PointCloud>(*next_scan);
-        // Frame t+1 is not tracked yet: constant velocity from the frame before t.
-        if (p.T_t_tm1) req.T_t_t1 = p.T_t_tm1->inverse();
+      // Frames t+1 .. that are tracked by now have poses; the others follow at constant
+      // velocity from the last one known (the frame before t for frame t+1).
+      std::optional<SE3> T_t_last = SE3(), step = p.T_t_tm1 ? std::optional<SE3>(p.T_t_tm1->inverse()) : std::nullopt;
+      for (size_t k = 0; k < after.size(); ++k) {
+        const size_t frame = p.frame + 1 + k;
+        std::optional<SE3> T_t_k;
+        if (p.T_world_velo && graph.hasPose(frame)) T_t_k = p.T_world_velo->inverse() * graph.pose(frame);
+        else if (T_t_last && step) T_t_k = *T_t_last * *step;
+        if (T_t_k && T_t_last) step = T_t_last->inverse() * *T_t_k;
+        T_t_last = T_t_k;
+        if (k == 0) {
+          req.next_scan = after[k].scan;
+          req.T_t_t1 = T_t_k;
+        } else {
+          req.later_scans.push_back(after[k].scan);
+          if (T_t_k && req.T_t_later.size() + 1 == k) req.T_t_later.push_back(*T_t_k);
+        }
       }
+      if (req.T_t_later.size() != req.later_scans.size()) req.T_t_later.clear();
     }
     segmenter->submit(std::move(req));
     p.submitted = true;
@@ -376,8 +401,11 @@ struct Pipeline::Impl {
     if (first_scan) bootstrapMotion(f);
     // Segmentation of the pending keyframe (needs this image) runs while this frame is tracked.
     for (PendingKeyframe& p : pending) {
-      if (!p.submitted) submit(p, f.image, &f.scan);
-      else ++p.waited;
+      if (!p.submitted) {
+        if (!holdForLookahead(p, f)) submit(p, f.image, &f.scan);
+      } else {
+        ++p.waited;
+      }
     }
     // Frames are tracked against the last masked keyframe while the newest waits for its masks,
     // unless that keyframe was already a poor reference (seen less than a new keyframe needs):

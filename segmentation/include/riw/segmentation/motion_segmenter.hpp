@@ -26,6 +26,11 @@ struct SegmentationContext {
   const PointCloud* previous_scan = nullptr;  // frame t-1, may be null
   const PointCloud* next_scan = nullptr;      // frame t+1, may be null
   std::optional<SE3> T_t_tm1, T_t_t1;
+  // Frames t+2, t+3, ... when the caller looks further ahead (the pipeline's
+  // segmentation_lookahead), with its pose predictions in frame t (T_t_later[k] for
+  // later_scans[k]; empty: none).
+  std::vector<const PointCloud*> later_scans;
+  std::vector<SE3> T_t_later;
   // Frame t's index in its sequence and the caller's estimate of its velodyne pose in a world
   // frame that successive calls share (p_world = T_world_t * p_t), for a segmenter that keeps
   // earlier keyframes (lidar-motion's far neighbours); absent when the caller has none.

@@ -29,6 +29,8 @@ struct SegmentationRequest {
   // pipeline's estimates of their poses in frame t (SegmentationContext's T_t_tm1, T_t_t1).
   std::shared_ptr<const PointCloud> previous_scan, next_scan;
   std::optional<SE3> T_t_tm1, T_t_t1;
+  std::vector<std::shared_ptr<const PointCloud>> later_scans;  // frames t+2, ... (lookahead)
+  std::vector<SE3> T_t_later;
   std::optional<SE3> T_world_t;  // the keyframe's velodyne pose as tracked (SegmentationContext's)
 };
 

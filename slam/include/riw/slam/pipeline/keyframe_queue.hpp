@@ -30,6 +30,13 @@ struct PendingKeyframe {
   bool masks_late = false;            // kAsync: refined without masks after max_mask_lag frames
   bool tracking_failed = false;       // the keyframe's own tracking failed
   bool submitted = false;             // its segmentation request was sent (it needs frame t+1)
+  // Frames t+1, ... held until segmentation_lookahead of them are in (a segmenter that needs
+  // neighbour scans and a lookahead above 1).
+  struct Following {
+    cv::Mat image;
+    std::shared_ptr<const PointCloud> scan;
+  };
+  std::vector<Following> following;
   int waited = 0;                     // frames tracked since it was submitted
 };
 

@@ -102,6 +102,14 @@ struct PipelineConfig {
   bool window_refinement = true;   // sliding-window photometric refinement of every frame
   SegmentationPolicy segmentation_policy = SegmentationPolicy::kAsync;
   int max_segmentation_lag = 2;    // kWait: frames a keyframe may wait for its masks before tracking waits
+  /// Frames after a keyframe whose scans a segmenter that needs neighbour scans gets (1: frame
+  /// t+1; 2: t+1 and t+2, ...). Its request waits until the last of them is in, so its masks
+  /// come lookahead - 1 frames later; image segmenters are never held back. lidar-motion at 2:
+  /// kitti-mini 01's map DA 87.9 -> 94.9 % (SA 99.85 -> 99.81 %: the first keyframe gets a
+  /// second scan to see through), but the foggy jam's t_err 0.389 -> 0.561 % (deterministic
+  /// masks; 0.682 % when max_segmentation_lag counts from frame t+1 instead); at 3, 01's SA
+  /// falls to 99.20 %. So 1 by default.
+  int segmentation_lookahead = 1;
   /// kAsync: the longest tracking waits for masks in one frame. At 10 frames/s a frame has 100 ms
   /// and tracking + LiDAR mapping take 30-60 ms of it (2 cores); the oracle answers within a few
   /// ms, RiWNet in 170-550 ms (1 thread, idle to loaded machine).
@@ -124,7 +132,7 @@ struct PipelineConfig {
   double hypothesis_disagreement_m = 0.15;
 
   /// Reads keys mode, fuse_map, fusion_min_distance, visibility_min_distance, window_refinement,
-  /// segmentation_policy, max_segmentation_lag, max_mask_wait_ms, max_mask_lag, deterministic_masks,
+  /// segmentation_policy, max_segmentation_lag, segmentation_lookahead, max_mask_wait_ms, max_mask_lag, deterministic_masks,
   /// fusion_niceness, oracle_full_scan, hypothesis_disagreement_m,
   /// keyframe_plane_voxel and
   /// the sections above.
