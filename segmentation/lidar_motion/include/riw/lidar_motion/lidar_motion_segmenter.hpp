@@ -11,7 +11,9 @@
 // shift fits one velocity (the cluster-shift test, as autolabel has it offline). With frame
 // indices in the context the scans are kept by frame (scan_store.hpp), so a scan's image serves
 // every keyframe that has it as a neighbour, and keyframe t reuses keyframe t-1's ICP of t-1 -> t
-// for its previous scan. One segmenter object serves one sequence: its calls share a world frame.
+// for its previous scan. The context's later scans (t+2, ..., the pipeline's
+// segmentation_lookahead) join as near neighbours when it has frame indices, and are ignored
+// without. One segmenter object serves one sequence: its calls share a world frame.
 #include <riw/lidar_motion/projective_alignment.hpp>
 #include <riw/lidar_motion/scan_alignment.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
