@@ -70,20 +70,19 @@ std::vector<TwoWayTracker::Frame> TwoWayTracker::finish() {
 TwoWayTracker::Frame TwoWayTracker::finalise(size_t k) {
   Held& self = held_[k];
   const SE3 T_t_world = self.T_world.inverse();
+  const Eigen::Matrix3f R = T_t_world.rotation().cast<float>();
+  const Eigen::Vector3f shift = T_t_world.translation().cast<float>();
   std::vector<Eigen::Vector3f> nearby;
   for (size_t j = 0; j < held_.size(); ++j) {
     const size_t gap = j > k ? j - k : k - j;
     if (j == k || gap > track_frames_) continue;
-    const Eigen::Matrix3f R = T_t_world.rotation().cast<float>();
-    const Eigen::Vector3f shift = T_t_world.translation().cast<float>();
     for (const Eigen::Vector3f& p : held_[j].moving_world) nearby.push_back(R * p + shift);
   }
   if (track_frames_ > 0) addTrackedClusters(self.frame.scan, nearby, config_, self.frame.motion);
   self.final = true;
-  // The scan and labels leave; the tests' moving points stay for the frames after it.
-  Frame out = std::move(self.frame);
-  self.frame.index = out.index;
-  return out;
+  // The scan and labels leave (the index stays, for push's order check); the tests' moving
+  // points stay for the frames after it.
+  return std::move(self.frame);
 }
 
 }  // namespace riw::lidar_motion

@@ -187,9 +187,6 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
                                 const ScanMotionConfig& config, const std::vector<Eigen::Vector3f>& recently_moving) {
   ScanMotion out;
   out.moving.assign(scan_t.size(), 0);
-  const auto accept = [&out](std::vector<uint32_t>&& points, float score, bool tracked) {
-    lidar_motion::accept(out, std::move(points), score, tracked);
-  };
   const std::vector<uint32_t> candidates = candidatePoints(scan_t, config);
   // Votes of the neighbours per candidate, then one verdict per point.
   std::vector<uint16_t> through(scan_t.size(), 0), consistent(scan_t.size(), 0);
@@ -214,18 +211,18 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
   const slam::VoxelClusterer clusterer(scan_t.xyz, candidates, config.cluster_tolerance);
   for (std::vector<uint32_t>& cluster : clusterer.allClusters(config.min_cluster_points)) {
     if (const auto share = movingShare(scan_t, cluster, evidence, config)) {
-      accept(std::move(cluster), static_cast<float>(*share), false);
+      accept(out, std::move(cluster), static_cast<float>(*share), false);
       continue;
     }
     const Extent extent = extentOf(scan_t, cluster);
     if (carSized(extent, config) && !shift_neighbours.empty() &&
         shiftsAtOneVelocity(scan_t, cluster, shift_neighbours, config.shift)) {
-      accept(std::move(cluster), 0.5f, false);
+      accept(out, std::move(cluster), 0.5f, false);
       ++out.shifted_clusters;
       continue;
     }
     if (movableSized(extent, config) && recent && carriesOn(scan_t, cluster, *recent, config)) {
-      accept(std::move(cluster), 0.5f, true);
+      accept(out, std::move(cluster), 0.5f, true);
       continue;
     }
     if (extent.diagonal <= config.max_extent) continue;
@@ -237,7 +234,7 @@ ScanMotion detectMovingClusters(const PointCloud& scan_t, const std::vector<Neig
       if (evidence[i] == Evidence::kSeenThrough) seen_through.push_back(i);
     for (std::vector<uint32_t>& part : partsAround(scan_t, cluster, seen_through, config))
       if (const auto share = movingShare(scan_t, part, evidence, config))
-        accept(std::move(part), static_cast<float>(*share), false);
+        accept(out, std::move(part), static_cast<float>(*share), false);
   }
   for (const std::vector<uint32_t>& c : out.clusters)
     for (uint32_t i : c) out.moving[i] = 1;
