@@ -5,6 +5,8 @@
 //     recall, F-measure and mean mask IoU of the true positives. Per frame, predicted and true
 //     instances are paired one-to-one by the Hungarian algorithm on mask IoU; a pair with
 //     IoU >= 0.5 is a true positive; counts are pooled over frames (riw/segmentation/instance_metrics.hpp).
+//     True instances less than --min-height px high (default 25, KITTI's "moderate") are ignored;
+//     the figures over every instance come as well ("all_sizes").
 //   riwslam segment-eval --model MODEL.pt --kitti SEQ_DIR [--poses P.txt] [--json]
 //     real KITTI frames against SemanticKITTI labels projected into image_2
 //     (riw/segmentation/kitti_point_metrics.hpp), and the moving-point IoU of the whole scans
@@ -48,6 +50,7 @@ struct SegmentEvalOptions {
   std::string poses;   // --kitti: KITTI poses given to segmenters that use the neighbour scans
   std::vector<std::string> subsets;  // empty = kDefaultSubsets
   std::string split = "test";
+  int min_height = 25;  // KITTI's moderate difficulty: boxes >= 25 px high
   bool json = false;
 };
 
@@ -73,29 +76,46 @@ int runDatasetEval(const SegmentEvalOptions& o) {
   const std::vector<std::string> subsets = uniqueSubsets(o.subsets);
   const ScoringInput input = subsetScoringInput(o.data, subsets, o.split);  // data errors before the model loads
   auto segmenter = makeScoredSegmenter(o);
-  const std::vector<InstanceMetrics> scores = scoreSegmenter(*segmenter, input);
+  // Rule 0: the asked minimum height; rule 1: every instance, whatever its size.
+  const auto scores = scoreSegmenterUnder(*segmenter, input, {MatchRules{0.5, o.min_height}, MatchRules{0.5, 0}});
   if (o.json) {
     nlohmann::ordered_json j;
     j["model"] = scoredName(o);
     j["subsets"] = nlohmann::ordered_json::object();
     for (size_t g = 0; g < subsets.size(); ++g) {
-      const InstanceMetrics& m = scores[g];
-      j["subsets"][subsets[g]] = {{"precision", 100.0 * m.precision()}, {"recall", 100.0 * m.recall()},
-                                  {"f_measure", 100.0 * m.fMeasure()},  {"iou", 100.0 * m.meanIou()},
-                                  {"frames", m.frames()},               {"instances", m.trueInstances()}};
+      const InstanceMetrics& m = scores[0][g];
+      const InstanceMetrics& a = scores[1][g];
+      j["subsets"][subsets[g]] = {
+          {"precision", 100.0 * m.precision()},
+          {"recall", 100.0 * m.recall()},
+          {"f_measure", 100.0 * m.fMeasure()},
+          {"iou", 100.0 * m.meanIou()},
+          {"frames", m.frames()},
+          {"instances", m.trueInstances()},
+          {"min_height", o.min_height},
+          {"ignored_instances", m.ignoredTrueInstances()},
+          {"ignored_predictions", m.ignoredPredictions()},
+          {"all_sizes",
+           {{"precision", 100.0 * a.precision()}, {"recall", 100.0 * a.recall()}, {"f_measure", 100.0 * a.fMeasure()},
+            {"iou", 100.0 * a.meanIou()}, {"instances", a.trueInstances()}}}};
     }
     std::cout << j.dump(2) << '\n';
   } else {
-    std::printf("segment-eval: %s on %s (split %s); one-to-one Hungarian matching on mask IoU, IoU >= 0.5 = true positive\n",
-                scoredName(o).c_str(), o.data.c_str(), o.split.c_str());
-    TextTable table({"subset", "P (%)", "R (%)", "F (%)", "IoU (%)", "frames", "instances"});
+    std::printf("segment-eval: %s on %s (split %s); one-to-one Hungarian matching on mask IoU, IoU >= 0.5 = true positive; "
+                "true instances under %d px high ignored (\"all sizes\": none ignored)\n",
+                scoredName(o).c_str(), o.data.c_str(), o.split.c_str(), o.min_height);
+    TextTable table({"subset", "P (%)", "R (%)", "F (%)", "IoU (%)", "frames", "instances", "ignored", "P all (%)",
+                     "R all (%)", "F all (%)"});
     table.setFirstColumnWidth(14);
     table.setMinColumnWidth(8);
     for (size_t g = 0; g < subsets.size(); ++g) {
-      const InstanceMetrics& m = scores[g];
+      const InstanceMetrics& m = scores[0][g];
+      const InstanceMetrics& a = scores[1][g];
       table.addRow({subsets[g], TextTable::number(100.0 * m.precision(), 2), TextTable::number(100.0 * m.recall(), 2),
                     TextTable::number(100.0 * m.fMeasure(), 2), TextTable::number(100.0 * m.meanIou(), 2),
-                    std::to_string(m.frames()), std::to_string(m.trueInstances())});
+                    std::to_string(m.frames()), std::to_string(m.trueInstances()),
+                    std::to_string(m.ignoredTrueInstances()), TextTable::number(100.0 * a.precision(), 2),
+                    TextTable::number(100.0 * a.recall(), 2), TextTable::number(100.0 * a.fMeasure(), 2)});
     }
     std::cout << table.render();
   }
@@ -216,12 +236,18 @@ Command addSegmentEvalCommand(CLI::App& root) {
   auto* subset = c.cli->add_option("--subset", opt->subsets,
                                    "Subset to score (repeatable): clear, fog, rain, illumination, all. Default: all five");
   auto* split = c.cli->add_option("--split", opt->split, "train, test or all")->capture_default_str();
+  auto* min_height = c.cli->add_option("--min-height", opt->min_height,
+                                       "With --data: true instances whose box is fewer pixels high are ignored (KITTI's "
+                                       "moderate difficulty: 25; 0 scores every instance)")
+                         ->check(CLI::NonNegativeNumber)
+                         ->capture_default_str();
   c.cli->add_flag("--json", opt->json, "Print JSON instead of the table (values in percent)");
   data->excludes(kitti);
   poses->needs(kitti);
   poses->excludes(labels);
   subset->needs(data);
   split->needs(data);
+  min_height->needs(data);
   c.cli->parse_complete_callback([data, kitti, model, segmenter, labels] {
     if (data->count() == 0 && kitti->count() == 0) throw CLI::RequiredError("--data or --kitti");
     if (labels->count() > 0) {

@@ -76,6 +76,25 @@ std::vector<size_t> minCostAssignment(const std::vector<double>& cost, size_t n)
   return col_of_row;
 }
 
+/// Rows spanned by each id of `ids` (ascending, all present in `truth`).
+std::vector<int> trueHeights(const cv::Mat& truth, const std::vector<uint16_t>& ids) {
+  std::vector<int> top(ids.size(), truth.rows), bottom(ids.size(), -1);
+  for (int y = 0; y < truth.rows; ++y) {
+    const uint16_t* t = truth.ptr<uint16_t>(y);
+    uint16_t last = 0;  // runs: one lookup per run
+    for (int x = 0; x < truth.cols; ++x) {
+      if (t[x] == 0 || t[x] == last) continue;
+      last = t[x];
+      const size_t k = indexOf(ids, last);
+      top[k] = std::min(top[k], y);
+      bottom[k] = y;
+    }
+  }
+  std::vector<int> height(ids.size());
+  for (size_t k = 0; k < ids.size(); ++k) height[k] = bottom[k] - top[k] + 1;
+  return height;
+}
+
 }  // namespace
 
 IouMatrix instanceIou(const cv::Mat& predicted, const cv::Mat& truth) {
@@ -111,16 +130,25 @@ IouMatrix instanceIou(const cv::Mat& predicted, const cv::Mat& truth) {
     if (t != 0) true_area[t] += count;
   }
   IouMatrix m;
-  for (const auto& entry : predicted_area) m.predicted_ids.push_back(entry.first);
-  for (const auto& entry : true_area) m.true_ids.push_back(entry.first);
+  for (const auto& [id, area] : predicted_area) {
+    m.predicted_ids.push_back(id);
+    m.predicted_area.push_back(area);
+  }
+  for (const auto& [id, area] : true_area) {
+    m.true_ids.push_back(id);
+    m.true_area.push_back(area);
+  }
   m.iou.assign(m.rows() * m.cols(), 0.0);
+  m.intersection.assign(m.rows() * m.cols(), 0);
   for (const auto& [key, intersection] : joint) {
     const uint16_t p = static_cast<uint16_t>(key >> 16), t = static_cast<uint16_t>(key & 0xFFFFu);
     if (p == 0 || t == 0) continue;
+    const size_t cell = indexOf(m.predicted_ids, p) * m.cols() + indexOf(m.true_ids, t);
     const uint64_t union_area = predicted_area[p] + true_area[t] - intersection;
-    m.iou[indexOf(m.predicted_ids, p) * m.cols() + indexOf(m.true_ids, t)] =
-        static_cast<double>(intersection) / static_cast<double>(union_area);
+    m.intersection[cell] = intersection;
+    m.iou[cell] = static_cast<double>(intersection) / static_cast<double>(union_area);
   }
+  m.true_height = trueHeights(truth, m.true_ids);
   return m;
 }
 
@@ -149,16 +177,35 @@ std::vector<std::pair<size_t, size_t>> hungarianMatch(const IouMatrix& m, double
   return pairs;
 }
 
-FrameMatch matchFrame(const cv::Mat& predicted, const cv::Mat& truth, double min_iou) {
+FrameMatch matchFrame(const cv::Mat& predicted, const cv::Mat& truth, const MatchRules& rules) {
   const IouMatrix m = instanceIou(predicted, truth);
+  std::vector<bool> ignored(m.cols());
+  for (size_t t = 0; t < m.cols(); ++t) ignored[t] = m.true_height[t] < rules.min_true_height;
   FrameMatch frame;
-  frame.predicted = m.rows();
-  frame.truth = m.cols();
-  for (const auto& [p, t] : hungarianMatch(m, min_iou)) {
+  std::vector<bool> matched(m.rows(), false);
+  for (const auto& [p, t] : hungarianMatch(m, rules.min_iou)) {
+    matched[p] = true;
+    if (ignored[t]) {
+      ++frame.ignored_predicted;
+      continue;
+    }
     ++frame.true_positive;
     frame.iou_sum += m.at(p, t);
   }
+  for (size_t t = 0; t < m.cols(); ++t) ignored[t] ? ++frame.ignored_truth : ++frame.truth;
+  for (size_t p = 0; p < m.rows(); ++p) {
+    if (matched[p]) continue;
+    uint64_t on_ignored = 0;
+    for (size_t t = 0; t < m.cols(); ++t)
+      if (ignored[t]) on_ignored += m.intersection[p * m.cols() + t];
+    if (2 * on_ignored >= m.predicted_area[p]) ++frame.ignored_predicted;
+  }
+  frame.predicted = m.rows() - frame.ignored_predicted;
   return frame;
+}
+
+FrameMatch matchFrame(const cv::Mat& predicted, const cv::Mat& truth, double min_iou) {
+  return matchFrame(predicted, truth, MatchRules{min_iou, 0});
 }
 
 void InstanceMetrics::add(const FrameMatch& frame) {
@@ -170,6 +217,8 @@ void InstanceMetrics::add(const FrameMatch& frame) {
   truth_ += frame.truth;
   true_positive_ += frame.true_positive;
   iou_sum_ += frame.iou_sum;
+  ignored_truth_ += frame.ignored_truth;
+  ignored_predicted_ += frame.ignored_predicted;
 }
 
 void InstanceMetrics::add(const cv::Mat& predicted, const cv::Mat& truth, double min_iou) {

@@ -24,20 +24,30 @@ cv::Mat predictedIds(const MotionSegmenter& segmenter, const InstanceMasks& mask
 
 std::vector<InstanceMetrics> scoreSegmenter(MotionSegmenter& segmenter, const ScoringInput& input,
                                             const ScoringOptions& options) {
+  return scoreSegmenterUnder(segmenter, input, {MatchRules{options.min_iou, options.min_true_height}}, options).front();
+}
+
+std::vector<std::vector<InstanceMetrics>> scoreSegmenterUnder(MotionSegmenter& segmenter, const ScoringInput& input,
+                                                              const std::vector<MatchRules>& rules,
+                                                              const ScoringOptions& options) {
+  if (rules.empty()) throw Error("scoreSegmenter: no scoring rule given");
   for (const auto& groups : input.pair_groups)
     for (const size_t g : groups)
       if (g >= input.groups.size())
         throw Error("scoreSegmenter: group index " + std::to_string(g) + " but only " +
                     std::to_string(input.groups.size()) + " groups");
-  std::vector<InstanceMetrics> metrics(input.groups.size());
+  std::vector<std::vector<InstanceMetrics>> metrics(rules.size(), std::vector<InstanceMetrics>(input.groups.size()));
   Progress progress(options.progress_label, input.size(), options.progress);
   for (size_t i = 0; i < input.size(); ++i) {
     const LabelledPair pair = input.load(i);
     SegmentationContext ctx;
     ctx.gt_moving_mask = pair.truth;
     const InstanceMasks masks = segmenter.segment(pair.image_t, pair.image_t1, ctx);
-    const FrameMatch match = matchFrame(predictedIds(segmenter, masks, pair.truth), pair.truth, options.min_iou);
-    for (const size_t g : input.pair_groups[i]) metrics[g].add(match);
+    const cv::Mat ids = predictedIds(segmenter, masks, pair.truth);
+    for (size_t r = 0; r < rules.size(); ++r) {
+      const FrameMatch match = matchFrame(ids, pair.truth, rules[r]);
+      for (const size_t g : input.pair_groups[i]) metrics[r][g].add(match);
+    }
     progress.tick();
   }
   progress.done();

@@ -3,7 +3,8 @@
 // tests: one scene "00" of 3 frames (96x64, random images) in the variants clear, fog, rain,
 // sunset, morning; frame 0 is train, frames 1 and 2 test. Moving cars: frame 0 one, frame 1 two,
 // frame 2 none. So per split test: clear / fog / rain 2 frames and 2 instances each,
-// illumination (sunset + morning) 4 and 4, all 10 and 10.
+// illumination (sunset + morning) 4 and 4, all 10 and 10. The cars' boxes are 15 (frame 0), 20
+// and 25 (frame 1) rows high: at segment-eval's default minimum of 25 only one car counts.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 

@@ -53,17 +53,30 @@ std::vector<std::string> keys(const nlohmann::ordered_json& j) {
   return k;
 }
 
-/// Every subset entry: the specified keys, percentages in range, F = 2PR / (P + R).
-void expectScores(const nlohmann::ordered_json& s, size_t frames, size_t instances) {
-  EXPECT_EQ(keys(s), (std::vector<std::string>{"precision", "recall", "f_measure", "iou", "frames", "instances"}));
-  EXPECT_EQ(s["frames"].get<size_t>(), frames);
-  EXPECT_EQ(s["instances"].get<size_t>(), instances);
+/// Percentages in range, F = 2PR / (P + R).
+void expectRatios(const nlohmann::ordered_json& s) {
   const double p = s["precision"], r = s["recall"], f = s["f_measure"], iou = s["iou"];
   for (const double v : {p, r, f, iou}) {
     EXPECT_GE(v, 0.0);
     EXPECT_LE(v, 100.0);
   }
   EXPECT_NEAR(f, p + r > 0 ? 2 * p * r / (p + r) : 0.0, 1e-9);
+}
+
+/// Every subset entry: the specified keys first, then the minimum height (default 25 px) with
+/// what it ignored, and the same scores over every instance ("all_sizes").
+void expectScores(const nlohmann::ordered_json& s, size_t frames, size_t instances, size_t ignored) {
+  EXPECT_EQ(keys(s), (std::vector<std::string>{"precision", "recall", "f_measure", "iou", "frames", "instances",
+                                               "min_height", "ignored_instances", "ignored_predictions", "all_sizes"}));
+  EXPECT_EQ(s["frames"].get<size_t>(), frames);
+  EXPECT_EQ(s["instances"].get<size_t>(), instances);
+  EXPECT_EQ(s["min_height"].get<int>(), 25);
+  EXPECT_EQ(s["ignored_instances"].get<size_t>(), ignored);
+  expectRatios(s);
+  const auto& all = s["all_sizes"];
+  EXPECT_EQ(keys(all), (std::vector<std::string>{"precision", "recall", "f_measure", "iou", "instances"}));
+  EXPECT_EQ(all["instances"].get<size_t>(), instances + ignored);
+  expectRatios(all);
 }
 
 TEST_F(SegmentCli, SegmentEvalJsonHasTheSpecifiedLayoutAndCounts) {
@@ -73,11 +86,12 @@ TEST_F(SegmentCli, SegmentEvalJsonHasTheSpecifiedLayoutAndCounts) {
   EXPECT_EQ(keys(j), (std::vector<std::string>{"model", "subsets"}));
   EXPECT_EQ(j["model"], model());
   EXPECT_EQ(keys(j["subsets"]), (std::vector<std::string>{"clear", "fog", "rain", "illumination", "all"}));
-  expectScores(j["subsets"]["clear"], 2, 2);
-  expectScores(j["subsets"]["fog"], 2, 2);
-  expectScores(j["subsets"]["rain"], 2, 2);
-  expectScores(j["subsets"]["illumination"], 4, 4);
-  expectScores(j["subsets"]["all"], 10, 10);
+  // Frame 1's cars are 25 and 20 rows high: one counts, one is ignored per variant.
+  expectScores(j["subsets"]["clear"], 2, 1, 1);
+  expectScores(j["subsets"]["fog"], 2, 1, 1);
+  expectScores(j["subsets"]["rain"], 2, 1, 1);
+  expectScores(j["subsets"]["illumination"], 4, 2, 2);
+  expectScores(j["subsets"]["all"], 10, 5, 5);
   EXPECT_NE(r.err.find("ETA"), std::string::npos) << r.err;  // progress on stderr
   EXPECT_NE(r.err.find("10/10"), std::string::npos) << r.err;  // each distinct pair segmented once
 }
@@ -93,18 +107,33 @@ TEST_F(SegmentCli, SegmentEvalTableWithChosenSubsetsAndSplit) {
   std::getline(out, clear);
   EXPECT_FALSE(std::getline(out, extra));
   EXPECT_NE(title.find("split all"), std::string::npos) << title;
-  EXPECT_EQ(header, "subset             P (%)     R (%)     F (%)   IoU (%)    frames  instances");
+  EXPECT_NE(title.find("under 25 px high ignored"), std::string::npos) << title;
+  EXPECT_EQ(header, "subset             P (%)     R (%)     F (%)   IoU (%)    frames  instances   ignored  P all (%)  R all (%)  F all (%)");
   for (const auto& [row, name] : {std::pair{fog, "fog"}, std::pair{clear, "clear"}}) {
     std::istringstream cells(row);
     std::string subset;
-    double p = -1, r = -1, f = -1, iou = -1;
-    size_t frames = 0, instances = 0;
-    ASSERT_TRUE(cells >> subset >> p >> r >> f >> iou >> frames >> instances) << row;
+    double p = -1, r = -1, f = -1, iou = -1, p_all = -1, r_all = -1, f_all = -1;
+    size_t frames = 0, instances = 0, ignored = 0;
+    ASSERT_TRUE(cells >> subset >> p >> r >> f >> iou >> frames >> instances >> ignored >> p_all >> r_all >> f_all)
+        << row;
     EXPECT_EQ(subset, name);
     EXPECT_NEAR(f, p + r > 0 ? 2 * p * r / (p + r) : 0.0, 0.01) << row;
+    EXPECT_NEAR(f_all, p_all + r_all > 0 ? 2 * p_all * r_all / (p_all + r_all) : 0.0, 0.01) << row;
     EXPECT_EQ(frames, 3u) << row;  // one train and two test frames with 1 + 2 + 0 cars
-    EXPECT_EQ(instances, 3u) << row;
+    EXPECT_EQ(instances, 1u) << row;  // the 25-row car; the 15- and 20-row ones are ignored
+    EXPECT_EQ(ignored, 2u) << row;
   }
+}
+
+TEST_F(SegmentCli, SegmentEvalMinimumHeightZeroScoresEveryInstance) {
+  const auto r = runCli("segment-eval --model " + model() + " --data " + data() + " --subset all --split all --min-height 0 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto all = nlohmann::ordered_json::parse(r.out)["subsets"]["all"];
+  EXPECT_EQ(all["instances"].get<size_t>(), 15u);  // 3 cars x 5 variants
+  EXPECT_EQ(all["ignored_instances"].get<size_t>(), 0u);
+  for (const char* k : {"precision", "recall", "f_measure", "iou"})
+    EXPECT_DOUBLE_EQ(all[k].get<double>(), all["all_sizes"][k].get<double>()) << k;
+  EXPECT_EQ(runCli("segment-eval --model " + model() + " --data " + data() + " --min-height -1").exit_code, 2);
 }
 
 TEST_F(SegmentCli, SegmentWritesAMaskAndAnOverlayPerFrame) {

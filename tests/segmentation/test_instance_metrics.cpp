@@ -188,6 +188,70 @@ TEST(MatchFrame, PureFalsePositive) {
   EXPECT_DOUBLE_EQ(elsewhere.iou_sum, 0.0);
 }
 
+/// Car A 30 rows high, B 10 and C 12 (too small at a 25 px minimum); predictions: exact on A
+/// (1) and B (2), 60 % on C at IoU 0.375 (3), 40 % on C (5), and one on nothing (4).
+cv::Mat smallCarsTruth() {
+  return idImage(80, 100, {{cv::Rect(0, 40, 20, 30), 1}, {cv::Rect(30, 0, 10, 10), 2}, {cv::Rect(60, 0, 10, 12), 3}});
+}
+cv::Mat smallCarsPrediction() {
+  return idImage(80, 100,
+                 {{cv::Rect(0, 40, 20, 30), 1}, {cv::Rect(30, 0, 10, 10), 2}, {cv::Rect(60, 0, 10, 6), 3},
+                  {cv::Rect(70, 0, 4, 10), 3}, {cv::Rect(80, 60, 10, 10), 4}, {cv::Rect(60, 6, 10, 4), 5},
+                  {cv::Rect(50, 12, 10, 6), 5}});
+}
+
+TEST(MatchFrame, TrueInstancesBelowTheMinimumHeightAreIgnoredWithTheirPredictions) {
+  const IouMatrix m = instanceIou(smallCarsPrediction(), smallCarsTruth());
+  EXPECT_EQ(m.true_height, (std::vector<int>{30, 10, 12}));
+  EXPECT_EQ(m.true_area, (std::vector<uint64_t>{600, 100, 120}));
+  EXPECT_EQ(m.predicted_area, (std::vector<uint64_t>{600, 100, 100, 100, 100}));
+  EXPECT_EQ(m.intersection[2 * 3 + 2], 60u);  // prediction 3 on C
+  EXPECT_DOUBLE_EQ(m.at(2, 2), 60.0 / 160.0);
+  // Every instance counts: A and B found; 3, 4 and 5 are false positives.
+  const FrameMatch all = matchFrame(smallCarsPrediction(), smallCarsTruth(), MatchRules{0.5, 0});
+  EXPECT_EQ(all.truth, 3u);
+  EXPECT_EQ(all.predicted, 5u);
+  EXPECT_EQ(all.true_positive, 2u);
+  EXPECT_EQ(all.ignored_truth + all.ignored_predicted, 0u);
+  EXPECT_DOUBLE_EQ(all.iou_sum, 2.0);
+  // Boxes >= 25 rows: B and C ignored; 2 (matched to B) and 3 (60 % on C) go with them; 5 lies
+  // only 40 % on C and stays a false positive, as does 4.
+  const FrameMatch moderate = matchFrame(smallCarsPrediction(), smallCarsTruth(), MatchRules{0.5, 25});
+  EXPECT_EQ(moderate.truth, 1u);
+  EXPECT_EQ(moderate.ignored_truth, 2u);
+  EXPECT_EQ(moderate.true_positive, 1u);
+  EXPECT_EQ(moderate.predicted, 3u);
+  EXPECT_EQ(moderate.ignored_predicted, 2u);
+  EXPECT_DOUBLE_EQ(moderate.iou_sum, 1.0);
+  // "Fewer rows than the minimum": B (10 rows) counts at 10 and is ignored at 11, C (12) counts.
+  const FrameMatch at10 = matchFrame(smallCarsPrediction(), smallCarsTruth(), MatchRules{0.5, 10});
+  EXPECT_EQ(at10.truth, 3u);
+  EXPECT_EQ(at10.true_positive, 2u);
+  const FrameMatch at11 = matchFrame(smallCarsPrediction(), smallCarsTruth(), MatchRules{0.5, 11});
+  EXPECT_EQ(at11.truth, 2u);
+  EXPECT_EQ(at11.ignored_truth, 1u);
+  EXPECT_EQ(at11.true_positive, 1u);
+  EXPECT_EQ(at11.predicted, 4u);  // 3 is now a false positive on a counted car
+  EXPECT_EQ(at11.ignored_predicted, 1u);
+  // Pooled: P = 1/3, R = 1 at 25 rows; the ignored counts add up.
+  InstanceMetrics metrics;
+  metrics.add(moderate);
+  metrics.add(moderate);
+  EXPECT_DOUBLE_EQ(metrics.precision(), 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(metrics.recall(), 1.0);
+  EXPECT_EQ(metrics.ignoredTrueInstances(), 4u);
+  EXPECT_EQ(metrics.ignoredPredictions(), 4u);
+}
+
+TEST(MatchFrame, BoxHeightSpansGapsInAnOccludedInstance) {
+  // A car cut in two by a pole: rows 0-9 and 20-29 belong to it, so its box is 30 rows high.
+  const cv::Mat truth = idImage(40, 40, {{cv::Rect(0, 0, 10, 10), 7}, {cv::Rect(0, 20, 10, 10), 7}});
+  const IouMatrix m = instanceIou(idImage(40, 40), truth);
+  EXPECT_EQ(m.true_height, (std::vector<int>{30}));
+  EXPECT_EQ(matchFrame(idImage(40, 40), truth, MatchRules{0.5, 30}).truth, 1u);
+  EXPECT_EQ(matchFrame(idImage(40, 40), truth, MatchRules{0.5, 31}).ignored_truth, 1u);
+}
+
 TEST(InstanceMetrics, EmptyFramesAddNothing) {
   InstanceMetrics metrics;
   EXPECT_DOUBLE_EQ(metrics.precision(), 1.0);  // nothing predicted, nothing true

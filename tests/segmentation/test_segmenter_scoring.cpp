@@ -135,6 +135,31 @@ TEST(SegmenterScoring, TheOracleScoresPerfectly) {
   EXPECT_DOUBLE_EQ(z[0].precision(), 0.0);
 }
 
+TEST(SegmenterScoring, SeveralRulesInOnePassEqualSeparateRuns) {
+  const Scenario s = fourFrames();
+  const ScoringInput in = inputOf(s, {{0, 1}, {0, 2}, {0, 2}, {0, 1}});
+  ScriptedSegmenter once(s.predicted);
+  const auto both = scoreSegmenterUnder(once, in, {MatchRules{0.5, 0}, MatchRules{0.5, 1000}}, quiet());
+  EXPECT_EQ(once.seen_frames.size(), 4u);  // each pair segmented once for both rules
+  ASSERT_EQ(both.size(), 2u);
+  ScriptedSegmenter again(s.predicted);
+  const auto plain = scoreSegmenter(again, in, quiet());
+  for (size_t g = 0; g < 3; ++g) {
+    EXPECT_EQ(both[0][g].truePositives(), plain[g].truePositives()) << g;
+    EXPECT_EQ(both[0][g].predictedInstances(), plain[g].predictedInstances()) << g;
+    EXPECT_EQ(both[0][g].trueInstances(), plain[g].trueInstances()) << g;
+  }
+  // With a minimum no car reaches, every car is ignored and so is every prediction on one;
+  // only frame A's blob off the cars remains, a false positive.
+  EXPECT_EQ(both[1][0].trueInstances(), 0u);
+  EXPECT_EQ(both[1][0].ignoredTrueInstances(), 5u);
+  EXPECT_EQ(both[1][0].truePositives(), 0u);
+  EXPECT_EQ(both[1][0].predictedInstances(), 1u);
+  EXPECT_EQ(both[1][0].ignoredPredictions(), 5u);
+  ScriptedSegmenter unused(s.predicted);
+  EXPECT_THROW(scoreSegmenterUnder(unused, in, {}, quiet()), Error);
+}
+
 TEST(SegmenterScoring, RejectsBadGroupsAndWrongSizedMasks) {
   const Scenario s = fourFrames();
   ScriptedSegmenter seg(s.predicted);

@@ -28,7 +28,8 @@ struct ScoringInput {
 };
 
 struct ScoringOptions {
-  double min_iou = 0.5;  // a matched pair with at least this IoU is a true positive
+  double min_iou = 0.5;     // a matched pair with at least this IoU is a true positive
+  int min_true_height = 0;  // true instances with a lower box are ignored (MatchRules)
   bool progress = true;  // a progress line with ETA on stderr
   std::string progress_label = "segment-eval";
 };
@@ -40,5 +41,11 @@ struct ScoringOptions {
 /// the segmenter's id image is not CV_16UC1 of the truth's size.
 std::vector<InstanceMetrics> scoreSegmenter(MotionSegmenter& segmenter, const ScoringInput& input,
                                             const ScoringOptions& options = {});
+
+/// The same run scored under several rules at once (the segmenter runs once per pair):
+/// result[r][g] for rules[r] and group g. options.min_iou and min_true_height are not used.
+std::vector<std::vector<InstanceMetrics>> scoreSegmenterUnder(MotionSegmenter& segmenter, const ScoringInput& input,
+                                                              const std::vector<MatchRules>& rules,
+                                                              const ScoringOptions& options = {});
 
 }  // namespace riw
