@@ -6,13 +6,15 @@
 #   bash segmentation/riwnet/models/reproduce_default.sh WORK_DIR [STEPS]   # all stages
 #   RIW_STAGES="eval" bash ... WORK_DIR                                      # only some
 #
-# Stages (RIW_STAGES, space separated; default all): data train eval kitti jam union.
-# Training resumes WORK_DIR/default.ckpt when it exists (Ctrl-C and rerun). Needs ./build.
+# Stages (RIW_STAGES, space separated; default all): data train finetune eval kitti jam union.
+# train: 6000 steps from scratch on seed 1's 7 scenes (stage1.pt); finetune: every weight from
+# stage1.pt, a new 5000-step schedule on those and seed 3's 21 scenes (default.pt). Each
+# resumes its checkpoint when it exists (Ctrl-C and rerun). Needs ./build.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../../.." && pwd)
 WORK=${1:?usage: reproduce_default.sh WORK_DIR [STEPS]}
 STEPS=${2:-$(sed -n 's/^ *steps: *\([0-9]*\).*/\1/p' "$ROOT/segmentation/riwnet/models/riwnet_default.yaml")}
-STAGES=${RIW_STAGES:-data train eval kitti jam union}
+STAGES=${RIW_STAGES:-data train finetune eval kitti jam union}
 CLI="$ROOT/build/apps/riwslam"
 CONFIG="$ROOT/segmentation/riwnet/models/riwnet_default.yaml"
 KITTI=${RIW_KITTI_MINI:-$ROOT/../shared/data/kitti-mini/sequences}
@@ -25,13 +27,23 @@ if has data; then
   # Training set: 7 scenes x 133 frames x 6 weathers (seed 1); unseen seed 2 for generalisation.
   [[ -f "$WORK/seg_data_s1/dataset.json" ]] || "$CLI" synth-dataset --out "$WORK/seg_data_s1" --seed 1
   [[ -f "$WORK/seg_data_s2/dataset.json" ]] || "$CLI" synth-dataset --out "$WORK/seg_data_s2" --seed 2 --scenes 3 --frames 60
+  # Fine-tuning set: 21 more scenes x 45 frames (seed 3), for variety rather than length.
+  [[ -f "$WORK/seg_data_s3/dataset.json" ]] || "$CLI" synth-dataset --out "$WORK/seg_data_s3" --seed 3 --scenes 21 --frames 45
 fi
 
-if has train; then
+if has train && [[ ! -f "$WORK/stage1.pt" ]]; then
   resume=()
-  [[ -f "$WORK/default.ckpt" ]] && resume=(--resume "$WORK/default.ckpt")
-  "$CLI" train --data "$WORK/seg_data_s1" --config "$CONFIG" --out "$WORK/default.pt" \
-    --checkpoint "$WORK/default.ckpt" --seed 1 --steps "$STEPS" "${resume[@]}"
+  [[ -f "$WORK/stage1.ckpt" ]] && resume=(--resume "$WORK/stage1.ckpt")
+  "$CLI" train --data "$WORK/seg_data_s1" --config "$CONFIG" --out "$WORK/stage1.pt" \
+    --checkpoint "$WORK/stage1.ckpt" --seed 1 --steps "$STEPS" "${resume[@]}"
+fi
+
+if has finetune; then
+  # --init starts a run; --resume continues it (they do not combine).
+  start=(--init "$WORK/stage1.pt")
+  [[ -f "$WORK/default.ckpt" ]] && start=(--resume "$WORK/default.ckpt")
+  "$CLI" train --data "$WORK/seg_data_s1" --data "$WORK/seg_data_s3" --config "$CONFIG" --out "$WORK/default.pt" \
+    --checkpoint "$WORK/default.ckpt" --seed 3 --steps "${FINETUNE_STEPS:-5000}" "${start[@]}"
 fi
 
 if has eval; then
