@@ -20,9 +20,9 @@ namespace riw {
 struct IouMatrix {
   std::vector<uint16_t> predicted_ids, true_ids;
   std::vector<double> iou;  // row-major, predicted_ids.size() x true_ids.size()
-  std::vector<uint64_t> intersection;           // pixels, row-major like iou
+  std::vector<uint64_t> intersection;               // pixels, row-major like iou
   std::vector<uint64_t> predicted_area, true_area;  // pixels, per row / per col
-  std::vector<int> true_height;                  // rows spanned by each true instance (its box height)
+  std::vector<int> true_height;                     // rows spanned by each true instance (its box height)
 
   size_t rows() const { return predicted_ids.size(); }
   size_t cols() const { return true_ids.size(); }
