@@ -178,7 +178,10 @@ std::vector<std::pair<size_t, size_t>> hungarianMatch(const IouMatrix& m, double
 }
 
 FrameMatch matchFrame(const cv::Mat& predicted, const cv::Mat& truth, const MatchRules& rules) {
-  const IouMatrix m = instanceIou(predicted, truth);
+  return matchFrame(instanceIou(predicted, truth), rules);
+}
+
+FrameMatch matchFrame(const IouMatrix& m, const MatchRules& rules) {
   std::vector<bool> ignored(m.cols());
   for (size_t t = 0; t < m.cols(); ++t) ignored[t] = m.true_height[t] < rules.min_true_height;
   FrameMatch frame;

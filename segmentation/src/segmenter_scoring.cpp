@@ -43,9 +43,9 @@ std::vector<std::vector<InstanceMetrics>> scoreSegmenterUnder(MotionSegmenter& s
     SegmentationContext ctx;
     ctx.gt_moving_mask = pair.truth;
     const InstanceMasks masks = segmenter.segment(pair.image_t, pair.image_t1, ctx);
-    const cv::Mat ids = predictedIds(segmenter, masks, pair.truth);
+    const IouMatrix iou = instanceIou(predictedIds(segmenter, masks, pair.truth), pair.truth);
     for (size_t r = 0; r < rules.size(); ++r) {
-      const FrameMatch match = matchFrame(ids, pair.truth, rules[r]);
+      const FrameMatch match = matchFrame(iou, rules[r]);
       for (const size_t g : input.pair_groups[i]) metrics[r][g].add(match);
     }
     progress.tick();

@@ -62,6 +62,7 @@ struct MatchRules {
 /// a small car cannot be matched to a neighbour instead): a predicted instance matched with
 /// IoU >= min_iou to a counted true instance is a true positive; every other predicted instance
 /// that is not ignored is a false positive, every other counted true one a miss.
+FrameMatch matchFrame(const IouMatrix& m, const MatchRules& rules);  // one pixel pass, several rules
 FrameMatch matchFrame(const cv::Mat& predicted, const cv::Mat& truth, const MatchRules& rules);
 FrameMatch matchFrame(const cv::Mat& predicted, const cv::Mat& truth, double min_iou = 0.5);
 
