@@ -156,6 +156,51 @@ TEST(VisibilityCheck, StrictGroundTestAndPropagationRemoveTheBoxBottoms) {
   EXPECT_EQ(after.visibility.removed + after.visibility.propagated, after.visibility_removed.size());
 }
 
+TEST(VisibilityCheck, OnASlopeTheRoadUnderAndAroundARemovedBoxStays) {
+  // The two-scan scene on a 5 % grade (the whole world pitched, as a car driving uphill sees it).
+  // The road under and around the boxes is fused (the moved box's place by scan 2); the downward
+  // propagation from the removed boxes reaches road voxels that the strict ground test does not
+  // call road. With the window's minimum as the ground, the road 1.25 m up the grade reads 6 cm
+  // above it; the fitted plane puts it at 0.
+  const SE3 pitch(Eigen::Quaterniond(Eigen::AngleAxisd(-std::atan(0.05), Eigen::Vector3d::UnitY())),
+                  Eigen::Vector3d::Zero());
+  MapFusionConfig plane_config, minimum_config;
+  minimum_config.visibility.ground_plane = false;
+  MapFusion plane(plane_config), minimum(minimum_config);
+  for (MapFusion* f : {&plane, &minimum}) {
+    f->insert(castScan(0.f, {kWall, kMovedAway}), pitch * poseAt(0.f));
+    f->insert(castScan(3.f, {kWall, kAppears}), pitch * poseAt(3.f));
+  }
+  const SE3 level = pitch.inverse();
+  const auto nearBoxRoad = [&](const PointCloud& map) {
+    size_t n = 0;
+    for (const Eigen::Vector3f& q : map.xyz) {
+      const Eigen::Vector3f p = (level * q.cast<double>()).cast<float>();
+      const bool near_box = kMovedAway.contains({p.x(), p.y(), 0.5f}, 0.3f) || kAppears.contains({p.x(), p.y(), 0.5f}, 0.3f);
+      n += near_box && std::abs(p.z()) < 0.03f;
+    }
+    return n;
+  };
+  const auto boxes = [&](const PointCloud& map) {
+    size_t n = 0;
+    for (const Eigen::Vector3f& q : map.xyz) {
+      const Eigen::Vector3f p = (level * q.cast<double>()).cast<float>();
+      n += (kMovedAway.contains(p, 0.1f) || kAppears.contains(p, 0.1f)) && p.z() > 0.3f;
+    }
+    return n;
+  };
+  const size_t road = nearBoxRoad(plane.accumulatedMap()), box = boxes(plane.accumulatedMap());
+  ASSERT_GT(road, 300u);
+  ASSERT_GT(box, 600u);
+  const MapCleaning with_plane = plane.clean(), with_minimum = minimum.clean();
+  const size_t kept_plane = nearBoxRoad(with_plane.cleaned), kept_minimum = nearBoxRoad(with_minimum.cleaned);
+  std::printf("  road under and around the boxes: %zu fused, kept %zu (plane) / %zu (window minimum)\n", road,
+              kept_plane, kept_minimum);
+  EXPECT_GE(kept_plane, road * 99 / 100) << kept_plane << " of " << road;
+  EXPECT_LT(kept_minimum, road * 9 / 10) << kept_minimum << " of " << road;
+  EXPECT_LE(boxes(with_plane.cleaned), box / 50);  // the boxes still go
+}
+
 TEST(VisibilityCheck, RangeImagesOfUnfusedScansAlsoSeeThrough) {
   // The appearing box is fused with scan 2 only; scan 1 is stored as a range image only, and is
   // the only scan that sees through the box.
@@ -191,12 +236,14 @@ TEST(VisibilityCheck, DisabledOrTooFewSeeThroughScansKeepsTheBox) {
 TEST(VisibilityCheck, ConfigKeysAreReadAndChecked) {
   ConfigReader r = ConfigReader::fromString(
       "visibility: {enabled: false, azimuth_step_deg: 0.3, half_window: 2, margin: 0.7, min_see_through: 3,\n"
-      "             ground_exempt_height: 0.06, ground_cell: 0.4, ground_window_cells: 3, propagate_max_drop: 0.4,\n"
-      "             propagate_radius_cells: 1, propagate_max_height: 0.7}\n");
+      "             ground_exempt_height: 0.06, ground_cell: 0.4, ground_window_cells: 3, ground_plane: false,\n"
+      "             propagate_max_drop: 0.4, propagate_radius_cells: 1, propagate_max_height: 0.7}\n");
   MapFusionConfig c;
   c.read(r);
   r.finish();
   EXPECT_FALSE(c.visibility.enabled);
+  EXPECT_FALSE(c.visibility.ground_plane);
+  EXPECT_TRUE(MapFusionConfig{}.visibility.ground_plane);
   EXPECT_DOUBLE_EQ(c.visibility.image.azimuth_step_deg, 0.3);
   EXPECT_EQ(c.visibility.half_window, 2);
   EXPECT_DOUBLE_EQ(c.visibility.margin, 0.7);

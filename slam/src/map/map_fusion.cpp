@@ -241,7 +241,9 @@ MapCleaning MapFusion::clean() const {
     const bool strict = vc.ground_exempt_height > 0 || vc.propagate_max_drop > 0;
     std::vector<float> height(strict ? all.size() : 0);
     if (strict) {
-      const MapGroundHeight ground(all.xyz, vc.ground_cell, vc.ground_window_cells);
+      GroundPlaneParams plane;
+      plane.fit_plane = vc.ground_plane;
+      const MapGroundHeight ground(all.xyz, vc.ground_cell, vc.ground_window_cells, plane);
       for (size_t i = 0; i < all.size(); ++i) height[i] = ground.heightAbove(all.xyz[i]);
     }
     const float exempt_height = static_cast<float>(vc.ground_exempt_height);

@@ -28,6 +28,7 @@ void VisibilityConfig::read(ConfigReader& section) {
       .get("ground_exempt_height", ground_exempt_height, 0.0, 5.0)
       .get("ground_cell", ground_cell, 0.05, 10.0)
       .get("ground_window_cells", ground_window_cells, 0, 20)
+      .get("ground_plane", ground_plane)
       .get("propagate_max_drop", propagate_max_drop, 0.0, 5.0)
       .get("propagate_radius_cells", propagate_radius_cells, 0, 5)
       .get("propagate_max_height", propagate_max_height, 0.0, 10.0);

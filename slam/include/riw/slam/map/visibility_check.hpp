@@ -41,6 +41,10 @@ struct VisibilityConfig {
   double ground_exempt_height = 0.05; // m; 0 = every ground-classified voxel is exempt
   double ground_cell = 0.5;           // m, xy cell of the map's local ground height
   int ground_window_cells = 2;        // its neighbourhood radius (cells)
+  bool ground_plane = true;           // the local ground is a plane fitted to the window's lowest
+                                      // points (false: the window's minimum, which sits under a
+                                      // sloped road: foggy jam, oracle, SA / DA 99.33 / 99.36 ->
+                                      // 99.90 / 99.23 %)
   // Downward propagation (removal_propagation.hpp): voxels up to propagate_max_drop below a
   // removed one (radius propagate_radius_cells columns around it), at most propagate_max_height
   // above the local ground and not strict ground, are removed too. 0 = off.
