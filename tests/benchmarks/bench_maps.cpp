@@ -1,12 +1,14 @@
 // Dynamic-point removal and map fusion timings on real KITTI scans (kitti-mini 07):
 //   DynamicFilter on one scan with a synthetic mask and with oracle masks from the labels,
-//   MapFusion insert per keyframe at 0.2 m (GT poses), cleaned-map extraction.
+//   MapFusion insert per keyframe at 0.2 m (GT poses), cleaned-map extraction (argument 1: the
+//   local ground is a fitted plane, the default; 0: the window's minimum).
 // Run: ./build/tests/bench_maps  (needs ../shared/data)
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/segmentation/oracle_segmenter.hpp>
 #include <riw/slam/dynamic/dynamic_filter.hpp>
 #include <riw/slam/dynamic/ground.hpp>
 #include <riw/slam/map/map_fusion.hpp>
+#include <riw/slam/map/map_ground_height.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -119,14 +121,34 @@ void BM_MapFusion_CleanedMap(benchmark::State& state) {
     state.SkipWithError("no ../shared/data");
     return;
   }
-  slam::MapFusion fusion;
+  slam::MapFusionConfig config;
+  config.visibility.ground_plane = state.range(0) != 0;
+  slam::MapFusion fusion(config);
   const SE3& Tr = d->seq.calibration().T_cam0_velo;
   for (const Frame& f : d->frames) fusion.insert(f.scan, Tr.inverse() * d->seq.groundTruth()[f.index] * Tr);
   size_t n = 0;
   for (auto _ : state) n = fusion.cleanedMap().size();
   state.counters["map_points"] = static_cast<double>(n);
 }
-BENCHMARK(BM_MapFusion_CleanedMap)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_MapFusion_CleanedMap)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The local ground of the accumulated 10-scan map alone (argument as above).
+void BM_MapGroundHeight(benchmark::State& state) {
+  const Data* d = data();
+  if (!d) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  slam::MapFusion fusion;
+  const SE3& Tr = d->seq.calibration().T_cam0_velo;
+  for (const Frame& f : d->frames) fusion.insert(f.scan, Tr.inverse() * d->seq.groundTruth()[f.index] * Tr);
+  const PointCloud map = fusion.accumulatedMap();
+  slam::GroundPlaneParams params;
+  params.fit_plane = state.range(0) != 0;
+  for (auto _ : state) benchmark::DoNotOptimize(slam::MapGroundHeight(map.xyz, 0.5, 2, params).heightAbove(map.xyz[0]));
+  state.counters["map_points"] = static_cast<double>(map.size());
+}
+BENCHMARK(BM_MapGroundHeight)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 }  // namespace
 
