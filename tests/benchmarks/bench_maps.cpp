@@ -115,34 +115,35 @@ void BM_MapFusion_InsertKeyframe(benchmark::State& state) {
 }
 BENCHMARK(BM_MapFusion_InsertKeyframe)->Arg(0)->Arg(4)->Arg(10)->Unit(benchmark::kMillisecond)->Iterations(10);
 
-void BM_MapFusion_CleanedMap(benchmark::State& state) {
+/// A map of all ten scans at their ground-truth poses, or nullptr (benchmark skipped) without data.
+std::unique_ptr<slam::MapFusion> fusedMap(benchmark::State& state, const slam::MapFusionConfig& config) {
   const Data* d = data();
   if (!d) {
     state.SkipWithError("no ../shared/data");
-    return;
+    return nullptr;
   }
+  auto fusion = std::make_unique<slam::MapFusion>(config);
+  const SE3& Tr = d->seq.calibration().T_cam0_velo;
+  for (const Frame& f : d->frames) fusion->insert(f.scan, Tr.inverse() * d->seq.groundTruth()[f.index] * Tr);
+  return fusion;
+}
+
+void BM_MapFusion_CleanedMap(benchmark::State& state) {
   slam::MapFusionConfig config;
   config.visibility.ground_plane = state.range(0) != 0;
-  slam::MapFusion fusion(config);
-  const SE3& Tr = d->seq.calibration().T_cam0_velo;
-  for (const Frame& f : d->frames) fusion.insert(f.scan, Tr.inverse() * d->seq.groundTruth()[f.index] * Tr);
+  const std::unique_ptr<slam::MapFusion> fusion = fusedMap(state, config);
+  if (!fusion) return;
   size_t n = 0;
-  for (auto _ : state) n = fusion.cleanedMap().size();
+  for (auto _ : state) n = fusion->cleanedMap().size();
   state.counters["map_points"] = static_cast<double>(n);
 }
 BENCHMARK(BM_MapFusion_CleanedMap)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 // The local ground of the accumulated 10-scan map alone (argument as above).
 void BM_MapGroundHeight(benchmark::State& state) {
-  const Data* d = data();
-  if (!d) {
-    state.SkipWithError("no ../shared/data");
-    return;
-  }
-  slam::MapFusion fusion;
-  const SE3& Tr = d->seq.calibration().T_cam0_velo;
-  for (const Frame& f : d->frames) fusion.insert(f.scan, Tr.inverse() * d->seq.groundTruth()[f.index] * Tr);
-  const PointCloud map = fusion.accumulatedMap();
+  const std::unique_ptr<slam::MapFusion> fusion = fusedMap(state, {});
+  if (!fusion) return;
+  const PointCloud map = fusion->accumulatedMap();
   slam::GroundPlaneParams params;
   params.fit_plane = state.range(0) != 0;
   for (auto _ : state) benchmark::DoNotOptimize(slam::MapGroundHeight(map.xyz, 0.5, 2, params).heightAbove(map.xyz[0]));
