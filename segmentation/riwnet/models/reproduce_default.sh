@@ -6,7 +6,8 @@
 #   bash segmentation/riwnet/models/reproduce_default.sh WORK_DIR [STEPS]   # all stages
 #   RIW_STAGES="eval" bash ... WORK_DIR                                      # only some
 #
-# Stages (RIW_STAGES, space separated; default all): data train finetune eval kitti jam union.
+# Stages (RIW_STAGES, space separated; default all): data train finetune eval kitti jam union
+# thresholds (the score-threshold table: seed 4's unseen test split, the test split, kitti-mini).
 # train: 6000 steps from scratch on seed 1's 7 scenes (stage1.pt); finetune: every weight from
 # stage1.pt, a new 5000-step schedule on those and seed 3's 21 scenes (default.pt). Each
 # resumes its checkpoint when it exists (Ctrl-C and rerun). Needs ./build.
@@ -14,7 +15,7 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../../.." && pwd)
 WORK=${1:?usage: reproduce_default.sh WORK_DIR [STEPS]}
 STEPS=${2:-$(sed -n 's/^ *steps: *\([0-9]*\).*/\1/p' "$ROOT/segmentation/riwnet/models/riwnet_default.yaml")}
-STAGES=${RIW_STAGES:-data train finetune eval kitti jam union}
+STAGES=${RIW_STAGES:-data train finetune eval kitti jam union thresholds}
 CLI="$ROOT/build/apps/riwslam"
 CONFIG="$ROOT/segmentation/riwnet/models/riwnet_default.yaml"
 KITTI=${RIW_KITTI_MINI:-$ROOT/../shared/data/kitti-mini/sequences}
@@ -85,4 +86,18 @@ if has union; then
     --lengths 10,20,50 --config "$WORK/deterministic.yaml" --segmenter-option union:members=riwnet,lidar-motion \
     --segmenter-option "union:riwnet.model=$MODEL" --no-progress --out "$WORK/jam_cmp_union"
   cat "$WORK/cmp01_all/compare.txt" "$WORK/jam_cmp_union/compare.txt"
+fi
+
+if has thresholds; then
+  # 60 short scenes no training saw (also the 88-scene experiment's extra data, README).
+  [[ -f "$WORK/seg_data_s4/dataset.json" ]] ||
+    "$CLI" synth-dataset --out "$WORK/seg_data_s4" --seed 4 --scenes 60 --frames 16 --test-fraction 0.1
+  for t in 0.3 0.4 0.5; do
+    opts=(--segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option "score_threshold=$t")
+    "$CLI" segment-eval "${opts[@]}" --data "$WORK/seg_data_s4" --split test --json > "$WORK/threshold_${t}_seed4.json"
+    "$CLI" segment-eval "${opts[@]}" --data "$WORK/seg_data_s1" --subset clear --split test --json > "$WORK/threshold_${t}_test.json"
+    for seq in 01 05 07 08; do
+      "$CLI" segment-eval "${opts[@]}" --kitti "$KITTI/$seq" --json > "$WORK/threshold_${t}_kitti_$seq.json"
+    done
+  done
 fi
