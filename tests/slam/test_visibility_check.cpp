@@ -172,22 +172,21 @@ TEST(VisibilityCheck, OnASlopeTheRoadUnderAndAroundARemovedBoxStays) {
     f->insert(castScan(3.f, {kWall, kAppears}), pitch * poseAt(3.f));
   }
   const SE3 level = pitch.inverse();
-  const auto nearBoxRoad = [&](const PointCloud& map) {
+  const auto countLevelled = [&](const PointCloud& map, auto&& predicate) {
     size_t n = 0;
-    for (const Eigen::Vector3f& q : map.xyz) {
-      const Eigen::Vector3f p = (level * q.cast<double>()).cast<float>();
-      const bool near_box = kMovedAway.contains({p.x(), p.y(), 0.5f}, 0.3f) || kAppears.contains({p.x(), p.y(), 0.5f}, 0.3f);
-      n += near_box && std::abs(p.z()) < 0.03f;
-    }
+    for (const Eigen::Vector3f& q : map.xyz) n += predicate(Eigen::Vector3f((level * q.cast<double>()).cast<float>()));
     return n;
   };
+  const auto nearBoxRoad = [&](const PointCloud& map) {
+    return countLevelled(map, [](const Eigen::Vector3f& p) {
+      const Eigen::Vector3f column(p.x(), p.y(), 0.5f);
+      return (kMovedAway.contains(column, 0.3f) || kAppears.contains(column, 0.3f)) && std::abs(p.z()) < 0.03f;
+    });
+  };
   const auto boxes = [&](const PointCloud& map) {
-    size_t n = 0;
-    for (const Eigen::Vector3f& q : map.xyz) {
-      const Eigen::Vector3f p = (level * q.cast<double>()).cast<float>();
-      n += (kMovedAway.contains(p, 0.1f) || kAppears.contains(p, 0.1f)) && p.z() > 0.3f;
-    }
-    return n;
+    return countLevelled(map, [](const Eigen::Vector3f& p) {
+      return (kMovedAway.contains(p, 0.1f) || kAppears.contains(p, 0.1f)) && p.z() > 0.3f;
+    });
   };
   const size_t road = nearBoxRoad(plane.accumulatedMap()), box = boxes(plane.accumulatedMap());
   ASSERT_GT(road, 300u);

@@ -1,7 +1,6 @@
 #include <riw/core/error.hpp>
+#include <riw/slam/lidar/registration.hpp>
 #include <riw/slam/map/map_ground_height.hpp>
-
-#include <Eigen/Cholesky>
 
 #include <algorithm>
 #include <cmath>
@@ -10,31 +9,16 @@
 namespace riw::slam {
 
 namespace {
-/// Least-squares plane z = a x + b y + c through the points whose |z - plane| (or, for the first
-/// fit, z - floor) is within band; false when too few points or ill-conditioned.
-bool fitPlane(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& centre, float floor_z, float band,
-              const Eigen::Vector3f* previous, int min_points, Eigen::Vector3f& abc) {
-  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
-  int used = 0;
-  for (const Eigen::Vector3f& p : pts) {
-    // Centred coordinates keep the normal equations well conditioned far from the origin.
-    const double x = p.x() - centre.x(), y = p.y() - centre.y();
-    const float ref = previous ? (*previous)(0) * static_cast<float>(x) + (*previous)(1) * static_cast<float>(y) + (*previous)(2)
-                               : floor_z;
-    const float d = p.z() - ref;
-    if (previous ? std::abs(d) > band : d > band) continue;
-    const Eigen::Vector3d row(x, y, 1.0);
-    ata += row * row.transpose();
-    atb += row * static_cast<double>(p.z());
-    ++used;
-  }
-  if (used < min_points) return false;
-  const Eigen::LDLT<Eigen::Matrix3d> ldlt(ata);
-  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-6)) return false;
-  abc = ldlt.solve(atb).cast<float>();
-  return abc.allFinite();
+/// z = a x + b y + c as (a, b, c) of the PCA plane through the points (the LOAM plane fit);
+/// false when they are (near) collinear or the plane is (near) vertical.
+bool groundPlaneOf(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d& abc) {
+  const lidar::PlaneFit fit = lidar::fitPlane(points, std::numeric_limits<double>::infinity());
+  if (!fit.ok || !(std::abs(fit.normal.z()) > 1e-3)) return false;
+  abc = Eigen::Vector3d(-fit.normal.x(), -fit.normal.y(), -fit.offset) / fit.normal.z();
+  return true;
 }
+
+double planeZ(const Eigen::Vector3d& abc, const Eigen::Vector3f& p) { return abc(0) * p.x() + abc(1) * p.y() + abc(2); }
 }  // namespace
 
 uint64_t MapGroundHeight::cellKey(const Eigen::Vector3f& p) const {
@@ -60,6 +44,7 @@ MapGroundHeight::MapGroundHeight(const std::vector<Eigen::Vector3f>& points, dou
   }
   plane_.resize(keys.size());
   std::vector<Eigen::Vector3f> window;
+  std::vector<Eigen::Vector3d> selected;
   for (size_t s = 0; s < keys.size(); ++s) {
     window.clear();
     float floor_z = std::numeric_limits<float>::infinity();
@@ -70,25 +55,28 @@ MapGroundHeight::MapGroundHeight(const std::vector<Eigen::Vector3f>& points, dou
         window.push_back(lowest[o]);
         floor_z = std::min(floor_z, lowest[o].z());
       }
-    Eigen::Vector3f abc(0.f, 0.f, floor_z);  // the window's minimum
-    const Eigen::Vector3f centre = lowest[s];
-    Eigen::Vector3f fit;
-    bool ok = params.fit_plane && fitPlane(window, centre, floor_z, params.seed_band, nullptr, params.min_cells, fit);
-    for (int refit = 0; ok && refit < 2; ++refit) {  // the second refit settles what the first moved
-      const Eigen::Vector3f previous = fit;
-      ok = fitPlane(window, centre, floor_z, params.inlier_band, &previous, params.min_cells, fit);
+    const Eigen::Vector3d minimum(0.0, 0.0, floor_z);  // the window's minimum as a level plane
+    Eigen::Vector3d abc = minimum;
+    // Fit 0 takes the cells up to seed_band above the minimum, fits 1 and 2 those within
+    // inlier_band of the previous plane (the second refit settles what the first moved).
+    bool ok = params.fit_plane;
+    for (int fit = 0; ok && fit < 3; ++fit) {
+      selected.clear();
+      for (const Eigen::Vector3f& p : window) {
+        const double d = p.z() - planeZ(abc, p);
+        if (fit == 0 ? d <= params.seed_band : std::abs(d) <= params.inlier_band) selected.push_back(p.cast<double>());
+      }
+      ok = static_cast<int>(selected.size()) >= params.min_cells && groundPlaneOf(selected, abc);
     }
-    if (ok && std::abs(fit(0)) <= params.max_slope && std::abs(fit(1)) <= params.max_slope) abc = fit;
-    // Stored in world coordinates: c absorbs the centring.
-    plane_[s] = {abc(0), abc(1), abc(2) - abc(0) * centre.x() - abc(1) * centre.y()};
+    const bool level_enough = std::abs(abc(0)) <= params.max_slope && std::abs(abc(1)) <= params.max_slope;
+    plane_[s] = ok && level_enough ? abc : minimum;
   }
 }
 
 float MapGroundHeight::heightAbove(const Eigen::Vector3f& p) const {
   const uint32_t s = p.allFinite() ? index_.find(cellKey(p)) : VoxelHashMap::kNone;
   if (s == VoxelHashMap::kNone) return std::numeric_limits<float>::infinity();
-  const Eigen::Vector3f& abc = plane_[s];
-  return p.z() - (abc(0) * p.x() + abc(1) * p.y() + abc(2));
+  return static_cast<float>(p.z() - planeZ(plane_[s], p));
 }
 
 }  // namespace riw::slam

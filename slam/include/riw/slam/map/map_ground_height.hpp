@@ -5,7 +5,7 @@
 //
 // Each xy cell keeps its lowest map point. The ground at a cell is a plane fitted to the lowest
 // points of the (2 w + 1)^2 cells around it (R-GPF-like: ERASOR Sec. IV-B fits a plane to the
-// lowest points of a bin): on a road with grade, camber and micro-relief the window's minimum
+// lowest points of a bin; the fit is lidar::fitPlane's PCA): on a road with grade, camber and micro-relief the window's minimum
 // lies 5-10 cm below the road at the window's centre, so a minimum would call the road "above
 // the ground". The fit starts from the cells near the window's minimum and refits on the cells
 // within `inlier_band` of the plane, which drops car bottoms and kerb tops; with fewer than
@@ -39,7 +39,7 @@ class MapGroundHeight {
   uint64_t cellKey(const Eigen::Vector3f& p) const;
   float inv_cell_;
   VoxelHashMap index_;                 // xy cell -> slot
-  std::vector<Eigen::Vector3f> plane_;  // per slot: z = a x + b y + c as (a, b, c)
+  std::vector<Eigen::Vector3d> plane_;  // per slot: z = a x + b y + c as (a, b, c), world frame
 };
 
 }  // namespace riw::slam
