@@ -19,6 +19,7 @@
 //     (riw/segmentation/moving_point_iou.hpp).
 // The model runs as the registry's "riwnet" MotionSegmenter; --segmenter NAME [--segmenter-option
 // KEY=VALUE ...] scores any other registered segmenter instead (oracle, torchscript, ...).
+#include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
 #include <riw/core/text_table.hpp>
 #include <riw/datasets/kitti_io.hpp>
@@ -48,6 +49,7 @@ struct SegmentEvalOptions {
   std::string data, kitti;
   std::string labels;  // predicted per-point labels to score against --kitti
   std::string poses;   // --kitti: KITTI poses given to segmenters that use the neighbour scans
+  std::string overlay;  // --kitti: a PNG per frame (masks, moving and masked static points)
   std::vector<std::string> subsets;  // empty = kDefaultSubsets
   std::string split = "test";
   int min_height = 25;  // KITTI's moderate difficulty: boxes >= 25 px high
@@ -132,7 +134,8 @@ int runKittiEval(const SegmentEvalOptions& o) {
   const std::vector<SE3> poses_velo = o.poses.empty() ? std::vector<SE3>{} : readVelodynePoses(o.poses, seq);
   auto segmenter = makeScoredSegmenter(o);
   const PointMetricConfig config;
-  const KittiScores scores = scoreOnKittiLabels(*segmenter, seq, true, config, poses_velo);
+  if (!o.overlay.empty()) ensureDirectory(o.overlay);
+  const KittiScores scores = scoreOnKittiLabels(*segmenter, seq, true, config, poses_velo, o.overlay);
   const PointMetricCounts& c = scores.image;
   const MovingPointCounts& mos = scores.points;
   if (o.json) {
@@ -224,6 +227,9 @@ Command addSegmentEvalCommand(CLI::App& root) {
                                   "With --kitti: KITTI poses (camera 0) of the sequence, given to segmenters that use "
                                   "the neighbour scans (lidar-motion) as their initial estimates; without, they "
                                   "estimate the motion themselves");
+  auto* overlay = c.cli->add_option("--overlay", opt->overlay,
+                                    "With --kitti: write DIR/NNNNNN.png per frame, the masks tinted, moving points "
+                                    "green and static points inside a mask red");
   model->excludes(segmenter);
   segmenter_option->needs(segmenter);
   labels->excludes(model);
@@ -244,6 +250,8 @@ Command addSegmentEvalCommand(CLI::App& root) {
   c.cli->add_flag("--json", opt->json, "Print JSON instead of the table (values in percent)");
   data->excludes(kitti);
   poses->needs(kitti);
+  overlay->needs(kitti);
+  overlay->excludes(labels);
   poses->excludes(labels);
   subset->needs(data);
   split->needs(data);

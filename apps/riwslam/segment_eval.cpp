@@ -1,5 +1,8 @@
 #include "segment_eval.hpp"
 
+#include "mask_overlay.hpp"
+
+#include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
 #include <riw/core/progress.hpp>
 #include <riw/datasets/kitti_io.hpp>
@@ -109,8 +112,20 @@ std::vector<SE3> readVelodynePoses(const std::string& path, const KittiSequence&
   return velo;
 }
 
+cv::Mat renderLabelledPointOverlay(const cv::Mat& bgr, const cv::Mat& ids, const std::vector<ProjectedLabel>& points) {
+  cv::Mat out = renderInstanceOverlay(bgr, ids);
+  for (const ProjectedLabel& p : points) {
+    if (p.pixel.x < 0 || p.pixel.y < 0 || p.pixel.x >= ids.cols || p.pixel.y >= ids.rows) continue;
+    const bool in_mask = ids.at<uint16_t>(p.pixel) != 0;
+    if (!p.moving && !in_mask) continue;
+    out.at<cv::Vec3b>(p.pixel) = p.moving ? cv::Vec3b(0, 255, 0) : cv::Vec3b(0, 0, 255);
+  }
+  return out;
+}
+
 KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress,
-                               const PointMetricConfig& config, const std::vector<SE3>& poses_velo) {
+                               const PointMetricConfig& config, const std::vector<SE3>& poses_velo,
+                               const std::string& overlay_dir) {
   if (!sequence.hasLabels())
     throwFileError(sequence.directory() + "/labels", 0, "no SemanticKITTI labels (--kitti needs labels/NNNNNN.label)");
   if (!poses_velo.empty() && poses_velo.size() != sequence.size())
@@ -152,7 +167,10 @@ KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& 
     if (!masks.moving_points.empty() && masks.moving_points.size() != current.scan.size())
       throw Error(segmenter.name() + " segmenter: flagged " + std::to_string(masks.moving_points.size()) +
                   " points of the " + std::to_string(current.scan.size()) + " of " + sequence.velodynePath(t));
-    total.image += countPointMetrics(ids, projectLabels(current.scan, sequence.calibration(), image_t.size()), config);
+    const std::vector<ProjectedLabel> labelled = projectLabels(current.scan, sequence.calibration(), image_t.size());
+    total.image += countPointMetrics(ids, labelled, config);
+    if (!overlay_dir.empty())
+      writeImageAtomic(overlay_dir + "/" + kitti::frameName(t) + ".png", renderLabelledPointOverlay(image_t, ids, labelled));
     total.points += countMovingPoints(current.scan.label,
                                       predictedMovingPoints(ids, masks.moving_points, current.scan, sequence.calibration()));
     bar.tick();

@@ -4,7 +4,7 @@
 file(GLOB_RECURSE RIW_RIWNET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 riw_library(riwnet
   SOURCES ${RIW_RIWNET_SOURCES}
-  PUBLIC_DEPS riw::segmentation riw::datasets ${TORCH_LIBRARIES})
+  PUBLIC_DEPS riw::segmentation riw::lidar_motion riw::datasets ${TORCH_LIBRARIES})
 # `model=default` of the riwnet segmenter: the model committed with the sources.
 target_compile_definitions(riw_riwnet PRIVATE RIW_RIWNET_DEFAULT_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/default.pt")
 # LibTorch's headers dominate the build (about 20 s of parsing per source file): parse them once.

@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "slam/box_scene.hpp"
+#include "forward_camera.hpp"
 #include "test_support.hpp"
 
 namespace riw::lidar_motion {
@@ -24,17 +25,8 @@ using slam::box_scene::poseAt;
 const Box kCarAt8{{8.f, -1.f, 0.f}, {12.f, 1.f, 1.5f}};
 const Eigen::Vector3f kSensorHeight(0.f, 0.f, 1.73f);
 
-/// A forward-looking pinhole camera at the LiDAR (f = 300 px, 640 x 240 image).
-KittiCalibration forwardCamera() {
-  KittiCalibration c;
-  Matrix34d P;
-  P << 300, 0, 320, 0, 0, 300, 120, 0, 0, 0, 1, 0;
-  for (auto& p : c.P) p = P;
-  Eigen::Matrix3d R;  // velodyne (x forward, y left, z up) -> camera (x right, y down, z forward)
-  R << 0, -1, 0, 0, 0, -1, 1, 0, 0;
-  c.T_cam0_velo = SE3(R, Eigen::Vector3d::Zero());
-  return c;
-}
+/// The camera of the 640 x 240 test images (f = 300 px).
+KittiCalibration forwardCamera() { return ::riw::test::forwardCamera(300, 320, 120); }
 
 bool onBox(const Eigen::Vector3f& p_sensor, const Box& b) { return b.contains(p_sensor + kSensorHeight, 0.05f); }
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "riwnet_test_models.hpp"
+#include "forward_camera.hpp"
 #include "test_support.hpp"
 
 namespace riw::riwnet {
@@ -64,10 +65,47 @@ TEST(RiWNetSegmenter, ReusesFrameTPlusOneWhenTheNextKeyframeIsThatFrame) {
   EXPECT_EQ(chained.reusedFeatureCalls(), 1u);
 }
 
+/// The camera of the 100 x 70 test images (f = 50 px).
+KittiCalibration forwardCamera() { return ::riw::test::forwardCamera(50, 50, 35); }
+
+TEST(RiWNetSegmenter, CutsItsMasksToTheScanWhenTheContextHasOne) {
+  ::riw::test::TempDir dir;
+  const std::string model = savedModel(dir);
+  // The road 1.73 m below and a box 1.5 m high, 6-8 m ahead, 4 m wide: the random model's masks
+  // fall on both.
+  PointCloud scan;
+  for (float y = -12.f; y <= 12.f; y += 0.05f)
+    for (float x = 2.f; x <= 20.f; x += 0.1f) scan.push({x, y, -1.73f}, 0.f);
+  for (float y = -2.f; y <= 2.f; y += 0.05f)
+    for (float z = -1.73f; z <= -0.23f; z += 0.05f) scan.push({6.f, y, z}, 0.f);
+  const KittiCalibration calib = forwardCamera();
+  SegmentationContext ctx;
+  ctx.scan = &scan;
+  ctx.calib = &calib;
+
+  RiWNetSegmenter refining(riwnetConfigFromOptions({{"model", model}, {"score_threshold", "0"}, {"threads", "1"}}));
+  RiWNetSegmenter plain(riwnetConfigFromOptions({{"model", model}, {"score_threshold", "0"}, {"threads", "1"}, {"lidar_refine", "0"}}));
+  const InstanceMasks raw = plain.segment(image(1), image(2), ctx);
+  const InstanceMasks refined = refining.segment(image(1), image(2), ctx);
+  lidar_motion::MaskRefinementCounts counts;
+  const InstanceMasks expected = lidar_motion::refineMasksWithScan(raw, scan, calib, {}, &counts);
+  EXPECT_EQ(cv::countNonZero(refined.ids != expected.ids), 0);
+  EXPECT_EQ(refined.scores, expected.scores);
+  EXPECT_EQ(refining.refinementCounts().instances, raw.scores.size());
+  EXPECT_EQ(refining.refinementCounts().cut + refining.refinementCounts().dropped, counts.cut + counts.dropped);
+  EXPECT_GT(counts.cut + counts.dropped, 0u);
+  EXPECT_GT(cv::countNonZero(raw.ids != refined.ids), 0);
+  // Without a scan in the context, the network's masks as they are.
+  const InstanceMasks no_scan = refining.segment(image(3), image(4), {});
+  const InstanceMasks no_scan_plain = plain.segment(image(3), image(4), {});
+  EXPECT_EQ(cv::countNonZero(no_scan.ids != no_scan_plain.ids), 0);
+}
+
 TEST(RiWNetSegmenter, BadOptionsAndModelsGiveClearErrors) {
   ::riw::test::TempDir dir;
   EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"modle", "x.pt"}}); }),
-            "riwnet segmenter: unknown option 'modle' (known: mask_threshold, model, score_threshold, threads)");
+            "riwnet segmenter: unknown option 'modle' (known: lidar_refine, mask_threshold, model, score_threshold, threads)");
+  EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"lidar_refine", "2"}}); }), "riwnet segmenter: lidar_refine must be 0 or 1");
   EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"score_threshold", "high"}}); }),
             "segmenter option 'score_threshold': not a number: 'high'");
   EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"mask_threshold", "1.5"}}); }), "riwnet segmenter: mask_threshold must be in (0, 1)");

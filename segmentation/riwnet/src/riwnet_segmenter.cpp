@@ -23,7 +23,7 @@ bool sameImage(const cv::Mat& a, const cv::Mat& b) {
 std::string defaultModelPath() { return RIW_RIWNET_DEFAULT_MODEL; }
 
 RiWNetSegmenterConfig riwnetConfigFromOptions(const SegmenterOptions& o) {
-  detail::rejectUnknownOptions(o, {"model", "score_threshold", "mask_threshold", "threads"}, "riwnet");
+  detail::rejectUnknownOptions(o, {"model", "score_threshold", "mask_threshold", "threads", "lidar_refine"}, "riwnet");
   RiWNetSegmenterConfig c;
   if (o.count("model")) c.model = o.at("model");
   c.score_threshold = detail::optionNumber(o, "score_threshold", c.score_threshold);
@@ -31,6 +31,9 @@ RiWNetSegmenterConfig riwnetConfigFromOptions(const SegmenterOptions& o) {
   c.threads = static_cast<int>(detail::optionNumber(o, "threads", c.threads));
   if (!(c.score_threshold >= 0 && c.score_threshold <= 1)) throw Error("riwnet segmenter: score_threshold must be in [0, 1]");
   if (!(c.mask_threshold > 0 && c.mask_threshold < 1)) throw Error("riwnet segmenter: mask_threshold must be in (0, 1)");
+  const double refine = detail::optionNumber(o, "lidar_refine", c.lidar_refine ? 1 : 0);
+  if (refine != 0 && refine != 1) throw Error("riwnet segmenter: lidar_refine must be 0 or 1");
+  c.lidar_refine = refine == 1;
   if (c.threads < 0) throw Error("riwnet segmenter: threads must be >= 0");
   return c;
 }
@@ -47,7 +50,7 @@ RiWNetSegmenter::RiWNetSegmenter(const RiWNetSegmenterConfig& config) : config_(
   configureRuntime(config.threads);
 }
 
-InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext&) {
+InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext& ctx) {
   if (image_t.empty()) throw Error("riwnet segmenter: empty image");
   const cv::Mat& next = image_t1.empty() ? image_t : image_t1;
   if (next.size() != image_t.size()) throw Error("riwnet segmenter: images t and t+1 differ in size");
@@ -59,7 +62,13 @@ InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& im
   }
   const Prediction p = model_->predict(detail::rgbTensor(image_t), detail::rgbTensor(next), &cached_);
   previous_t1_ = next.clone();
-  return toInstanceMasks(p, config_.score_threshold);
+  InstanceMasks masks = toInstanceMasks(p, config_.score_threshold);
+  if (!config_.lidar_refine || !ctx.scan || !ctx.calib) return masks;
+  lidar_motion::MaskRefinementCounts counts;
+  masks = lidar_motion::refineMasksWithScan(masks, *ctx.scan, *ctx.calib, {}, &counts);
+  refinement_.instances += counts.instances, refinement_.cut += counts.cut, refinement_.grown += counts.grown;
+  refinement_.dropped += counts.dropped, refinement_.unsupported += counts.unsupported;
+  return masks;
 }
 
 }  // namespace riw::riwnet

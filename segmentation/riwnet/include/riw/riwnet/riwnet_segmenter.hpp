@@ -4,7 +4,10 @@
 // keyframes that are adjacent frames), frame t+1's backbone + neck features are reused.
 //
 // Options: model=PATH|default (a RiWNet model file; `default` = the shipped model),
-//          score_threshold=0.3, mask_threshold=0.5, threads=N (0 = all cores).
+//          score_threshold=0.3, mask_threshold=0.5, threads=N (0 = all cores),
+//          lidar_refine=1|0: with the keyframe's scan and calibration in the context, each mask
+//          is cut to the LiDAR cluster it covers (lidar_motion/mask_refinement.hpp).
+#include <riw/lidar_motion/mask_refinement.hpp>
 #include <riw/riwnet/riwnet.hpp>
 #include <riw/segmentation/motion_segmenter.hpp>
 
@@ -17,6 +20,7 @@ struct RiWNetSegmenterConfig {
   double score_threshold = 0.3;  // instances kept in the id image
   double mask_threshold = 0.5;   // soft mask -> pixels
   int threads = 0;
+  bool lidar_refine = true;
 };
 
 /// Parses SegmenterOptions; an unknown option or a bad value throws riw::Error naming it.
@@ -33,6 +37,8 @@ class RiWNetSegmenter final : public MotionSegmenter {
   InstanceMasks segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext& ctx) override;
   /// Calls that reused the previous call's frame t+1 features (for tests and reports).
   size_t reusedFeatureCalls() const { return reused_; }
+  /// What lidar_refine did on the calls so far.
+  const lidar_motion::MaskRefinementCounts& refinementCounts() const { return refinement_; }
 
  private:
   RiWNetSegmenterConfig config_;
@@ -40,6 +46,7 @@ class RiWNetSegmenter final : public MotionSegmenter {
   cv::Mat previous_t1_;    // the image whose features are cached
   FrameFeatures cached_;   // its P2..P6
   size_t reused_ = 0;
+  lidar_motion::MaskRefinementCounts refinement_;
 };
 
 }  // namespace riw::riwnet
