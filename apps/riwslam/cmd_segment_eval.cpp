@@ -7,12 +7,15 @@
 //     IoU >= 0.5 is a true positive; counts are pooled over frames (riw/segmentation/instance_metrics.hpp).
 //     True instances less than --min-height px high (default 25, KITTI's "moderate") are ignored;
 //     the figures over every instance come as well ("all_sizes").
-//   riwslam segment-eval --model MODEL.pt --kitti SEQ_DIR [--poses P.txt] [--json]
+//   riwslam segment-eval --model MODEL.pt --kitti SEQ_DIR [--poses P.txt] [--overlay DIR] [--json]
 //     real KITTI frames against SemanticKITTI labels projected into image_2
 //     (riw/segmentation/kitti_point_metrics.hpp), and the moving-point IoU of the whole scans
 //     (the segmenter's point flags, or the points projecting into its masks). A segmenter that
 //     uses the neighbour scans (lidar-motion) gets scans t-1 and t+1, with their poses from
-//     --poses when given (else it estimates them).
+//     --poses when given (else it estimates them). Every segmenter gets scan t and the
+//     calibration (riwnet cuts its masks to the scan's clusters unless lidar_refine=0).
+//     --overlay DIR: DIR/NNNNNN.png per frame, masks tinted, moving points green, static points
+//     inside a mask red.
 //   riwslam segment-eval --labels DIR --kitti SEQ_DIR [--json]
 //     per-point moving labels (SemanticKITTI format, DIR/labels/NNNNNN.label or DIR/NNNNNN.label,
 //     e.g. autolabel's) against the sequence's labels: the SemanticKITTI-MOS IoU

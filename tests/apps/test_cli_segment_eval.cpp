@@ -4,6 +4,8 @@
 // tests/riwnet/test_segment_cli.cpp.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -91,9 +93,21 @@ TEST(SegmentEvalCli, AnyRegisteredSegmenterIsScored) {
 TEST(SegmentEvalCli, OracleOnRealKittiReachesTheLabelCeiling) {
   const std::string seq = test::sharedData("kitti-mini/sequences/07");
   RIW_REQUIRE_DATA("kitti-mini/sequences/07/labels");
-  const auto r = runCli("segment-eval --segmenter oracle --kitti " + seq + " --json");
+  TempDir dir;
+  const auto r = runCli("segment-eval --segmenter oracle --kitti " + seq + " --json --overlay " + dir.file("ov"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto k = nlohmann::json::parse(r.out)["subsets"]["kitti"];
+  // An overlay per frame: moving points green, the static ones the splats cover red.
+  for (int frame : {0, 9}) {
+    const cv::Mat overlay = cv::imread(dir.file("ov/00000" + std::to_string(frame) + ".png"));
+    ASSERT_FALSE(overlay.empty()) << frame;
+    cv::Mat green, red;
+    cv::inRange(overlay, cv::Scalar(0, 255, 0), cv::Scalar(0, 255, 0), green);
+    cv::inRange(overlay, cv::Scalar(0, 0, 255), cv::Scalar(0, 0, 255), red);
+    EXPECT_GT(cv::countNonZero(green), 50) << frame;
+    EXPECT_GT(cv::countNonZero(red), 10) << frame;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("ov/000010.png")));
   // Every moving point is inside the oracle's splats, so recall is 1; precision is the share of
   // moving points among the labelled points the 6-pixel discs cover (README: 64 % on 07).
   EXPECT_DOUBLE_EQ(k["point_recall"].get<double>(), 100.0);

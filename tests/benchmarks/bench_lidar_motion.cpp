@@ -10,13 +10,18 @@
 // the same without poses, ICP from its last estimate (..._KeyframeWithoutPoses); one k-d tree
 // ICP alone at several settings (BM_ScanAlignment/source voxel cm/target voxel cm/iterations,
 // the first frame's case); one projective ICP with its range image
-// (BM_ProjectiveAlignment/iterations).
+// (BM_ProjectiveAlignment/iterations); masks cut to the scan's clusters, as the riwnet
+// segmenter does (BM_MaskRefinement: frame 4's labelled moving cars drawn as blobs 15 px larger).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
 #include <riw/lidar_motion/lidar_motion_segmenter.hpp>
+#include <riw/lidar_motion/mask_refinement.hpp>
 #include <riw/lidar_motion/projective_alignment.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
+#include <riw/segmentation/oracle_segmenter.hpp>
+
+#include <opencv2/imgproc.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -237,5 +242,21 @@ void BM_ProjectiveAlignment(benchmark::State& state) {
 BENCHMARK(BM_ProjectiveAlignment)->Arg(6)->Arg(10)->Arg(4)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+void BM_MaskRefinement(benchmark::State& state) {
+  const Frames* f = frames();
+  if (!f) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  InstanceMasks blobs = masksFromLabels(f->scan, f->calib, f->image.size(), 2);
+  cv::dilate(blobs.ids, blobs.ids, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(31, 31)));
+  lidar_motion::MaskRefinementCounts counts;
+  for (auto _ : state) benchmark::DoNotOptimize(lidar_motion::refineMasksWithScan(blobs, f->scan, f->calib, {}, &counts));
+  state.counters["instances"] = static_cast<double>(counts.instances);
+  state.counters["cut"] = static_cast<double>(counts.cut);
+  state.counters["points"] = static_cast<double>(f->scan.size());
+}
+BENCHMARK(BM_MaskRefinement)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

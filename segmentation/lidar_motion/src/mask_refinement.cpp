@@ -23,18 +23,18 @@ struct ProjectedReturn {
 
 std::vector<ProjectedReturn> projectScan(const PointCloud& scan, const KittiCalibration& calib, cv::Size size,
                                          const MaskRefinementConfig& config) {
+  // P_cam * T_cam0_velo, as KittiCalibration::projectVelodyne, once; its third row is the depth.
+  const Eigen::Matrix4d T = calib.T_cam0_velo.matrix();
+  const Eigen::Matrix<float, 3, 4> P = (calib.P[config.camera] * T).cast<float>();
   std::vector<ProjectedReturn> out;
   out.reserve(scan.size() / 3);
   for (size_t i = 0; i < scan.size(); ++i) {
     if (!scan.xyz[i].allFinite()) continue;
-    const Eigen::Vector3d p = scan.xyz[i].cast<double>();
-    const double depth = (calib.T_cam_velo(config.camera) * p).z();
-    if (!(depth > config.min_depth)) continue;
-    const auto uv = calib.projectVelodyne(config.camera, p);
-    if (!uv) continue;
-    const cv::Point px(static_cast<int>(std::lround(uv->x())), static_cast<int>(std::lround(uv->y())));
+    const Eigen::Vector3f h = P.leftCols<3>() * scan.xyz[i] + P.col(3);
+    if (!(h.z() > config.min_depth)) continue;
+    const cv::Point px(static_cast<int>(std::lround(h.x() / h.z())), static_cast<int>(std::lround(h.y() / h.z())));
     if (px.x < 0 || px.y < 0 || px.x >= size.width || px.y >= size.height) continue;
-    out.push_back({static_cast<uint32_t>(i), px, static_cast<float>(depth)});
+    out.push_back({static_cast<uint32_t>(i), px, h.z()});
   }
   return out;
 }
@@ -87,6 +87,95 @@ cv::Rect padded(const cv::Rect& box, const MaskRefinementConfig& config) {
                   box.width + 2 * config.splat_half_width, box.height + 2 * config.splat_half_height);
 }
 
+/// The scan as the camera sees it: its returns, the non-ground clusters that reach a mask, and
+/// who owns each return and each pixel.
+struct ScanObjects {
+  std::vector<ProjectedReturn> returns;
+  std::vector<int> owner_of;  // per return: a cluster index, kGround or kOther
+  std::vector<ClusterShape> shapes;
+  cv::Mat owner;              // CV_32SC1 (ownerImage)
+};
+
+ScanObjects scanObjects(const cv::Mat& ids, const PointCloud& scan, const KittiCalibration& calib,
+                        const MaskRefinementConfig& config) {
+  ScanObjects s;
+  s.returns = projectScan(scan, calib, ids.size(), config);
+  const std::vector<uint8_t> ground = slam::classifyGround(scan, config.ground);
+  const double max_range2 = config.max_range * config.max_range;
+  std::vector<uint32_t> candidates, seeds;
+  for (size_t i = 0; i < scan.size(); ++i)
+    if (!ground[i] && scan.xyz[i].allFinite() && scan.xyz[i].squaredNorm() <= max_range2) candidates.push_back(i);
+  for (const ProjectedReturn& p : s.returns)
+    if (ids.at<uint16_t>(p.pixel) != 0 && !ground[p.point]) seeds.push_back(p.point);
+  const std::vector<std::vector<uint32_t>> clusters =
+      slam::VoxelClusterer(scan.xyz, candidates, config.cluster_tolerance).clustersOf(seeds);
+  std::vector<int> cluster_of_point(scan.size(), kOther);
+  for (size_t c = 0; c < clusters.size(); ++c)
+    for (uint32_t i : clusters[c]) cluster_of_point[i] = static_cast<int>(c);
+  s.shapes = clusterShapes(clusters, scan, config);
+  // A car's lowest 0.25 m (wheels) is ground to the classification and stays out of its mask:
+  // letting the ground under an object's footprint join it (0.5 m cells) took more road beside
+  // the cars than wheels on kitti-mini (point precision 01 36.4 -> 35.3 %, 08 67.9 -> 60.8 %).
+  s.owner_of.resize(s.returns.size());
+  for (size_t r = 0; r < s.returns.size(); ++r) {
+    s.owner_of[r] = ground[s.returns[r].point] ? kGround : cluster_of_point[s.returns[r].point];
+    if (s.owner_of[r] >= 0) ++s.shapes[s.owner_of[r]].in_image;
+  }
+  s.owner = ownerImage(s.returns, s.owner_of, ids.size(), config);
+  return s;
+}
+
+/// What a mask holds: its returns per owner, and the pixels of its returns per cluster.
+struct Holding {
+  size_t total = 0;
+  std::map<int, size_t> per_owner;
+  std::map<int, std::vector<cv::Point>> cluster_pixels;
+};
+
+std::map<uint16_t, Holding> holdings(const cv::Mat& ids, const ScanObjects& s) {
+  std::map<uint16_t, Holding> held;
+  for (size_t r = 0; r < s.returns.size(); ++r) {
+    const uint16_t id = ids.at<uint16_t>(s.returns[r].pixel);
+    if (id == 0) continue;
+    Holding& h = held[id];
+    ++h.total;
+    ++h.per_owner[s.owner_of[r]];
+    if (s.owner_of[r] >= 0) h.cluster_pixels[s.owner_of[r]].push_back(s.returns[r].pixel);
+  }
+  return held;
+}
+
+/// The object of a mask: the cluster with most returns in it, weighted by the share of the
+/// cluster's returns that the mask holds (a guardrail or a wall that a car's mask spills onto
+/// holds more returns than a far car's roof, but the mask holds a small part of it); kOther when
+/// none. `on_objects`: the mask's returns on clusters that are not surfaces.
+int objectOf(const Holding& h, const std::vector<ClusterShape>& shapes, size_t& on_objects) {
+  on_objects = 0;
+  int best = kOther;
+  double best_weight = 0;
+  for (const auto& [o, k] : h.per_owner) {
+    if (o < 0 || shapes[o].surface) continue;
+    on_objects += k;
+    const double weight = static_cast<double>(k) * k / static_cast<double>(std::max<size_t>(1, shapes[o].in_image));
+    if (weight > best_weight) best = o, best_weight = weight;
+  }
+  return best;
+}
+
+/// One mask, one object: the object's support within the mask, and the pixels without a return
+/// inside the box of its returns there; the whole support when the mask holds most of it.
+cv::Mat cutToObject(const cv::Mat& in_mask, const Holding& h, int object, const ScanObjects& s,
+                    const MaskRefinementConfig& config, bool& grown) {
+  const cv::Rect box = padded(cv::boundingRect(h.cluster_pixels.at(object)), config) & cv::Rect({}, in_mask.size());
+  cv::Mat gaps = cv::Mat::zeros(in_mask.size(), CV_8UC1);
+  gaps(box).setTo(255, s.owner(box) == kNoReturn);
+  cv::Mat keep = in_mask & ((s.owner == object) | gaps);
+  const ClusterShape& shape = s.shapes[object];
+  grown = shape.object_sized && h.per_owner.at(object) >= config.grow_share * shape.in_image;
+  if (grown) keep |= s.owner == object;
+  return keep;
+}
+
 }  // namespace
 
 InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& scan, const KittiCalibration& calib,
@@ -98,50 +187,10 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   out.moving_points = masks.moving_points;
   if (masks.ids.empty()) return out;
   if (masks.ids.type() != CV_16UC1) throw Error("refineMasksWithScan: the instance ids must be a CV_16UC1 image");
-  const cv::Size size = masks.ids.size();
-  out.ids = cv::Mat::zeros(size, CV_16UC1);
+  out.ids = cv::Mat::zeros(masks.ids.size(), CV_16UC1);
   if (masks.scores.empty()) return out;
-
-  // Non-ground returns within range, clustered from the seeds that lie in a mask.
-  const std::vector<ProjectedReturn> returns = projectScan(scan, calib, size, config);
-  const std::vector<uint8_t> ground = slam::classifyGround(scan, config.ground);
-  const double max_range2 = config.max_range * config.max_range;
-  std::vector<uint32_t> candidates, seeds;
-  for (size_t i = 0; i < scan.size(); ++i)
-    if (!ground[i] && scan.xyz[i].allFinite() && scan.xyz[i].squaredNorm() <= max_range2) candidates.push_back(i);
-  for (const ProjectedReturn& p : returns)
-    if (masks.ids.at<uint16_t>(p.pixel) != 0 && !ground[p.point]) seeds.push_back(p.point);
-  const slam::VoxelClusterer clusterer(scan.xyz, candidates, config.cluster_tolerance);
-  const std::vector<std::vector<uint32_t>> clusters = clusterer.clustersOf(seeds);
-  std::vector<int> cluster_of_point(scan.size(), kOther);
-  for (size_t c = 0; c < clusters.size(); ++c)
-    for (uint32_t i : clusters[c]) cluster_of_point[i] = static_cast<int>(c);
-  std::vector<ClusterShape> shapes = clusterShapes(clusters, scan, config);
-  // A car's lowest 0.25 m (wheels) is ground to the classification and stays out of its mask:
-  // letting the ground under an object's footprint join it (0.5 m cells) took more road beside
-  // the cars than wheels on kitti-mini (point precision 01 36.4 -> 35.3 %, 08 67.9 -> 60.8 %).
-  std::vector<int> owner_of(returns.size());
-  for (size_t r = 0; r < returns.size(); ++r)
-    owner_of[r] = ground[returns[r].point] ? kGround : cluster_of_point[returns[r].point];
-  for (int o : owner_of)
-    if (o >= 0) ++shapes[o].in_image;
-  const cv::Mat owner = ownerImage(returns, owner_of, size, config);
-
-  // What each mask holds: returns per owner, and the box of its returns per cluster.
-  struct Holding {
-    size_t total = 0;
-    std::map<int, size_t> per_owner;
-    std::map<int, std::vector<cv::Point>> cluster_pixels;
-  };
-  std::map<uint16_t, Holding> held;
-  for (size_t r = 0; r < returns.size(); ++r) {
-    const uint16_t id = masks.ids.at<uint16_t>(returns[r].pixel);
-    if (id == 0) continue;
-    Holding& h = held[id];
-    ++h.total;
-    ++h.per_owner[owner_of[r]];
-    if (owner_of[r] >= 0) h.cluster_pixels[owner_of[r]].push_back(returns[r].pixel);
-  }
+  const ScanObjects objects = scanObjects(masks.ids, scan, calib, config);
+  std::map<uint16_t, Holding> held = holdings(masks.ids, objects);
 
   // Lower scores first, so a higher score keeps a pixel two instances claim.
   std::vector<std::pair<float, uint16_t>> order;
@@ -150,39 +199,20 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   for (const auto& [score, id] : order) {
     ++n.instances;
     const Holding& h = held[id];
-    // The object is the cluster with most returns in the mask, weighted by the share of its
-    // returns that the mask holds: a guardrail or a wall that a car's mask spills onto holds
-    // more returns than a far car's roof, but the mask holds a small part of it.
-    size_t on_clusters = 0;
-    int best = kOther;
-    double best_weight = 0;
-    for (const auto& [o, k] : h.per_owner)
-      if (o >= 0 && !shapes[o].surface) {
-        on_clusters += k;
-        const double weight = static_cast<double>(k) * k / static_cast<double>(std::max<size_t>(1, shapes[o].in_image));
-        if (weight > best_weight) best = o, best_weight = weight;
-      }
-    const cv::Mat in_mask = masks.ids == id;
+    size_t on_objects = 0;
+    const int object = objectOf(h, objects.shapes, on_objects);
     cv::Mat keep;
-    if (on_clusters >= config.min_support_points) {
-      // One mask, one object: the object's support within the mask, and the gaps without a
-      // return inside the box of its returns there; the whole support when the mask holds most of it.
+    if (on_objects >= config.min_support_points) {
+      bool grown = false;
+      keep = cutToObject(masks.ids == id, h, object, objects, config, grown);
       ++n.cut;
-      const cv::Rect box = padded(cv::boundingRect(h.cluster_pixels.at(best)), config) & cv::Rect({}, size);
-      cv::Mat gaps = cv::Mat::zeros(size, CV_8UC1);
-      gaps(box).setTo(255, owner(box) == kNoReturn);
-      keep = in_mask & ((owner == best) | gaps);
-      const ClusterShape& shape = shapes[best];
-      if (shape.object_sized && h.per_owner.at(best) >= config.grow_share * shape.in_image) {
-        ++n.grown;
-        keep |= owner == best;
-      }
-    } else if (h.total >= config.min_points_to_judge && on_clusters < config.min_object_share * h.total) {
+      n.grown += grown ? 1 : 0;
+    } else if (h.total >= config.min_points_to_judge && on_objects < config.min_object_share * h.total) {
       ++n.dropped;
       continue;
     } else {
       ++n.unsupported;
-      keep = in_mask;
+      keep = masks.ids == id;
     }
     if (cv::countNonZero(keep) == 0) continue;
     out.ids.setTo(id, keep);

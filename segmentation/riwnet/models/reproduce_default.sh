@@ -55,9 +55,13 @@ if has eval; then
 fi
 
 if has kitti; then
+  # The segmenter as the pipeline runs it (masks cut to the scan's clusters, lidar_refine=1), with
+  # overlays of the labelled points, and the network's masks alone (lidar_refine=0).
   for seq in 01 05 07 08; do
-    "$CLI" segment-eval --model "$MODEL" --kitti "$KITTI/$seq" | tee "$WORK/eval_kitti_$seq.txt"
+    "$CLI" segment-eval --model "$MODEL" --kitti "$KITTI/$seq" --overlay "$WORK/overlay_kitti_$seq" | tee "$WORK/eval_kitti_$seq.txt"
     "$CLI" segment-eval --model "$MODEL" --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_$seq.json"
+    "$CLI" segment-eval --segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option lidar_refine=0 \
+      --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_network_$seq.json"
     "$CLI" segment --model "$MODEL" --sequence "$KITTI/$seq" --out "$WORK/segment_kitti_$seq"
   done
 fi
@@ -93,7 +97,9 @@ if has thresholds; then
   [[ -f "$WORK/seg_data_s4/dataset.json" ]] ||
     "$CLI" synth-dataset --out "$WORK/seg_data_s4" --seed 4 --scenes 60 --frames 16 --test-fraction 0.1
   for t in 0.3 0.4 0.5; do
-    opts=(--segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option "score_threshold=$t")
+    # The network's masks alone (lidar_refine=0), as the README's table.
+    opts=(--segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option "score_threshold=$t"
+      --segmenter-option lidar_refine=0)
     "$CLI" segment-eval "${opts[@]}" --data "$WORK/seg_data_s4" --split test --json > "$WORK/threshold_${t}_seed4.json"
     "$CLI" segment-eval "${opts[@]}" --data "$WORK/seg_data_s1" --subset clear --split test --json > "$WORK/threshold_${t}_test.json"
     for seq in 01 05 07 08; do
