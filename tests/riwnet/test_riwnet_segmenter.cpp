@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "riwnet_test_models.hpp"
 #include "forward_camera.hpp"
 #include "test_support.hpp"
@@ -63,6 +65,29 @@ TEST(RiWNetSegmenter, ReusesFrameTPlusOneWhenTheNextKeyframeIsThatFrame) {
   EXPECT_LE(cv::countNonZero(reused.ids != recomputed.ids), 10);
   chained.segment(image(7), image(8), {});  // not adjacent: no reuse
   EXPECT_EQ(chained.reusedFeatureCalls(), 1u);
+}
+
+TEST(RiWNetSegmenter, ItsScoreThresholdGivesTheInstancesAboveItOfAnUnthresholdedRun) {
+  // The segmenter drops candidates below score_threshold before Matrix NMS and upsampling; the
+  // painted instances must be those of a run that keeps every candidate.
+  ::riw::test::TempDir dir;
+  const std::string model = savedModel(dir);
+  RiWNetSegmenter all(riwnetConfigFromOptions({{"model", model}, {"score_threshold", "0"}, {"threads", "1"}}));
+  const InstanceMasks every = all.segment(image(5), image(6), {});
+  ASSERT_GE(every.scores.size(), 4u);
+  std::vector<float> scores;
+  for (const auto& [id, score] : every.scores) scores.push_back(score);
+  std::sort(scores.rbegin(), scores.rend());
+  const double threshold = 0.5 * (scores[2] + scores[3]);  // keeps the best three
+  RiWNetSegmenter some(riwnetConfigFromOptions(
+      {{"model", model}, {"score_threshold", std::to_string(threshold)}, {"threads", "1"}}));
+  const InstanceMasks kept = some.segment(image(5), image(6), {});
+  ASSERT_EQ(kept.scores.size(), 3u);
+  // Ids go by score, highest first, in both runs; the best three own the same pixels.
+  for (const auto& [id, score] : kept.scores) EXPECT_NEAR(score, every.scores.at(id), 1e-5) << id;
+  cv::Mat expected = every.ids.clone();
+  expected.setTo(0, every.ids > 3);
+  EXPECT_EQ(cv::countNonZero(kept.ids != expected), 0);
 }
 
 /// The camera of the 100 x 70 test images (f = 50 px).

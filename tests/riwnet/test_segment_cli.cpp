@@ -141,6 +141,7 @@ TEST_F(SegmentCli, SegmentWritesAMaskAndAnOverlayPerFrame) {
   const auto r = runCli("segment --model " + model() + " --sequence " + seq + " --image-variant image_2_fog --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("segment: 3 frames"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("cut to the scans"), std::string::npos) << r.out;  // no velodyne/: the network's masks
   size_t files = 0;
   for (const auto& e : std::filesystem::recursive_directory_iterator(out)) files += e.is_regular_file();
   EXPECT_EQ(files, 6u);  // nothing else (no temp files left)
@@ -160,6 +161,34 @@ TEST_F(SegmentCli, SegmentWritesAMaskAndAnOverlayPerFrame) {
     cv::cvtColor(diff, changed, cv::COLOR_BGR2GRAY);
     EXPECT_EQ(cv::countNonZero((changed > 0) & (ids == 0)), 0) << name;
   }
+}
+
+TEST_F(SegmentCli, SegmentCutsTheMasksToTheScansUnlessAskedForTheNetworks) {
+  RIW_REQUIRE_DATA("kitti-mini/sequences/07");
+  const std::string seq = ::riw::test::sharedData("kitti-mini/sequences/07");
+  // Category scores near 0.9 everywhere (the prior of the head's bias): masks on every frame.
+  RiWNetConfig eager = test::tinyConfig();
+  eager.head.prior_prob = 0.9;
+  torch::manual_seed(5);
+  RiWNet net(eager);
+  saveModel(*net, dir_->file("eager.pt"));
+  const std::string cut = dir_->file("segment_cut"), raw = dir_->file("segment_raw");
+  const auto a = runCli("segment --model " + dir_->file("eager.pt") + " --sequence " + seq + " --out " + cut);
+  const auto b = runCli("segment --model " + dir_->file("eager.pt") + " --sequence " + seq + " --network-masks --out " + raw);
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_NE(a.out.find("cut to the scans"), std::string::npos) << a.out;
+  EXPECT_EQ(b.out.find("cut to the scans"), std::string::npos) << b.out;
+  size_t differing = 0, masked = 0;
+  for (int t = 0; t < 10; ++t) {
+    const std::string name = "/moving_masks_2/00000" + std::to_string(t) + ".png";
+    const cv::Mat x = cv::imread(cut + name, cv::IMREAD_UNCHANGED), y = cv::imread(raw + name, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(x.size(), y.size()) << name;
+    differing += cv::countNonZero(x != y) > 0;
+    masked += cv::countNonZero(y) > 0;
+  }
+  EXPECT_EQ(masked, 10u);
+  EXPECT_GT(differing, 0u);
 }
 
 TEST_F(SegmentCli, KittiPointMetricsOnRealFrames) {

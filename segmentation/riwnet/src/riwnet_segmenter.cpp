@@ -3,6 +3,7 @@
 #include <riw/riwnet/riwnet_segmenter.hpp>
 #include <riw/riwnet/runtime.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 
@@ -45,6 +46,13 @@ RiWNetSegmenter::RiWNetSegmenter(const RiWNetSegmenterConfig& config) : config_(
   model_ = loadModel(path);
   InferenceConfig inference = model_->config().inference;
   inference.mask_threshold = config.mask_threshold;
+  // Only instances scoring at least score_threshold after Matrix NMS are painted, so the rest
+  // need not be upsampled to the image (up to max_instances masks of 375x1242: half of predict's
+  // time on a jam frame). A final score is at most its category score (maskness and decay are
+  // <= 1), and a candidate only decays lower-scored ones, so candidates below the threshold can
+  // go before the dynamic convolution and Matrix NMS too: the painted instances are the same.
+  inference.update_threshold = std::max(inference.update_threshold, config.score_threshold);
+  inference.score_threshold = std::max(inference.score_threshold, config.score_threshold);
   model_->setInference(inference);
   model_->eval();
   configureRuntime(config.threads);
