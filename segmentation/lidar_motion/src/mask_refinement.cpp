@@ -62,6 +62,7 @@ struct ClusterShape {
   bool object_sized = false;
   bool surface = false;    // road the ground classification missed: flat and level, or too low
   size_t in_image = 0;     // projected returns it owns
+  cv::Rect box;            // their pixels' box
 };
 
 std::vector<ClusterShape> clusterShapes(const std::vector<std::vector<uint32_t>>& clusters, const PointCloud& scan,
@@ -119,7 +120,10 @@ ScanObjects scanObjects(const cv::Mat& ids, const PointCloud& scan, const KittiC
   s.owner_of.resize(s.returns.size());
   for (size_t r = 0; r < s.returns.size(); ++r) {
     s.owner_of[r] = ground[s.returns[r].point] ? kGround : cluster_of_point[s.returns[r].point];
-    if (s.owner_of[r] >= 0) ++s.shapes[s.owner_of[r]].in_image;
+    if (s.owner_of[r] < 0) continue;
+    ClusterShape& shape = s.shapes[s.owner_of[r]];
+    ++shape.in_image;
+    shape.box |= cv::Rect(s.returns[r].pixel, cv::Size(1, 1));
   }
   s.owner = ownerImage(s.returns, s.owner_of, ids.size(), config);
   return s;
@@ -162,17 +166,33 @@ int objectOf(const Holding& h, const std::vector<ClusterShape>& shapes, size_t& 
   return best;
 }
 
+/// The box of each id's pixels, in one pass.
+std::map<uint16_t, cv::Rect> idBoxes(const cv::Mat& ids) {
+  std::map<uint16_t, cv::Rect> boxes;
+  for (int y = 0; y < ids.rows; ++y) {
+    const uint16_t* row = ids.ptr<uint16_t>(y);
+    for (int x = 0; x < ids.cols; ++x)
+      if (row[x]) boxes[row[x]] |= cv::Rect(x, y, 1, 1);
+  }
+  return boxes;
+}
+
 /// One mask, one object: the object's support within the mask, and the pixels without a return
 /// inside the box of its returns there; the whole support when the mask holds most of it.
-cv::Mat cutToObject(const cv::Mat& in_mask, const Holding& h, int object, const ScanObjects& s,
-                    const MaskRefinementConfig& config, bool& grown) {
-  const cv::Rect box = padded(cv::boundingRect(h.cluster_pixels.at(object)), config) & cv::Rect({}, in_mask.size());
-  cv::Mat gaps = cv::Mat::zeros(in_mask.size(), CV_8UC1);
-  gaps(box).setTo(255, s.owner(box) == kNoReturn);
-  cv::Mat keep = in_mask & ((s.owner == object) | gaps);
+/// Returns the kept pixels of `roi` (the mask's box, grown to the object's when it grows).
+cv::Mat cutToObject(const cv::Mat& ids, uint16_t id, cv::Rect& roi, const Holding& h, int object,
+                    const ScanObjects& s, const MaskRefinementConfig& config, bool& grown) {
   const ClusterShape& shape = s.shapes[object];
   grown = shape.object_sized && h.per_owner.at(object) >= config.grow_share * shape.in_image;
-  if (grown) keep |= s.owner == object;
+  const cv::Rect image({}, ids.size());
+  if (grown) roi = (roi | padded(shape.box, config)) & image;
+  const cv::Rect box = padded(cv::boundingRect(h.cluster_pixels.at(object)), config) & roi;
+  const cv::Mat owner = s.owner(roi);
+  cv::Mat gaps = cv::Mat::zeros(roi.size(), CV_8UC1);
+  const cv::Rect local = box - roi.tl();
+  gaps(local).setTo(255, owner(local) == kNoReturn);
+  cv::Mat keep = (ids(roi) == id) & ((owner == object) | gaps);
+  if (grown) keep |= owner == object;
   return keep;
 }
 
@@ -191,6 +211,7 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   if (masks.scores.empty()) return out;
   const ScanObjects objects = scanObjects(masks.ids, scan, calib, config);
   std::map<uint16_t, Holding> held = holdings(masks.ids, objects);
+  const std::map<uint16_t, cv::Rect> boxes = idBoxes(masks.ids);
 
   // Lower scores first, so a higher score keeps a pixel two instances claim.
   std::vector<std::pair<float, uint16_t>> order;
@@ -198,13 +219,16 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   std::sort(order.begin(), order.end());
   for (const auto& [score, id] : order) {
     ++n.instances;
+    const auto box = boxes.find(id);
+    if (box == boxes.end()) continue;  // a score without pixels
+    cv::Rect roi = box->second;
     const Holding& h = held[id];
     size_t on_objects = 0;
     const int object = objectOf(h, objects.shapes, on_objects);
     cv::Mat keep;
     if (on_objects >= config.min_support_points) {
       bool grown = false;
-      keep = cutToObject(masks.ids == id, h, object, objects, config, grown);
+      keep = cutToObject(masks.ids, id, roi, h, object, objects, config, grown);
       ++n.cut;
       n.grown += grown ? 1 : 0;
     } else if (h.total >= config.min_points_to_judge && on_objects < config.min_object_share * h.total) {
@@ -212,15 +236,14 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
       continue;
     } else {
       ++n.unsupported;
-      keep = masks.ids == id;
+      keep = masks.ids(roi) == id;
     }
-    if (cv::countNonZero(keep) == 0) continue;
-    out.ids.setTo(id, keep);
+    out.ids(roi).setTo(id, keep);
     out.scores[id] = score;
   }
-  // A lower-scored instance that a higher one covered entirely is gone.
-  for (auto it = out.scores.begin(); it != out.scores.end();)
-    it = cv::countNonZero(out.ids == it->first) == 0 ? out.scores.erase(it) : std::next(it);
+  // An instance left without pixels (cut to nothing, or covered by higher scores) is gone.
+  const std::map<uint16_t, cv::Rect> kept = idBoxes(out.ids);
+  for (auto it = out.scores.begin(); it != out.scores.end();) it = kept.count(it->first) ? std::next(it) : out.scores.erase(it);
   return out;
 }
 
