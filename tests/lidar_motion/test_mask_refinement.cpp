@@ -221,6 +221,9 @@ TEST(MaskRefinement, EmptyMasksPassAndAWrongTypeThrows) {
   bad.ids = cv::Mat::zeros(kImage, CV_8UC1);
   bad.scores[1] = 1.f;
   EXPECT_THROW(refineMasksWithScan(bad, scan, calib), Error);
+  MaskRefinementConfig camera5;
+  camera5.camera = 5;
+  EXPECT_THROW(refineMasksWithScan(oneMask(cv::Rect(10, 10, 20, 20)), scan, calib, camera5), Error);
   // A scan of only non-finite points leaves the masks as they are.
   PointCloud nan_scan;
   nan_scan.push(Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()), 0.f);

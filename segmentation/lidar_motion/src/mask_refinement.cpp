@@ -207,6 +207,7 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   out.moving_points = masks.moving_points;
   if (masks.ids.empty()) return out;
   if (masks.ids.type() != CV_16UC1) throw Error("refineMasksWithScan: the instance ids must be a CV_16UC1 image");
+  if (config.camera < 0 || config.camera > 3) throw Error("refineMasksWithScan: camera must be 0-3 (KITTI P0-P3)");
   out.ids = cv::Mat::zeros(masks.ids.size(), CV_16UC1);
   if (masks.scores.empty()) return out;
   const ScanObjects objects = scanObjects(masks.ids, scan, calib, config);
