@@ -5,6 +5,10 @@
 
 #include "gated_segmenter.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -66,6 +70,41 @@ TEST(AsyncSegmenter, ResultsArriveByKeyframeIdWithoutBlockingSubmit) {
   EXPECT_EQ(calls.load(), 5);
   EXPECT_EQ(seg.pending(), 0u);
   EXPECT_FALSE(seg.poll(2).has_value());  // already taken
+}
+
+/// Records the nice value of the thread it runs on, and of a thread that thread starts (as a
+/// LibTorch segmenter's OpenMP team is started from its first call).
+class NiceRecordingSegmenter final : public MotionSegmenter {
+ public:
+  std::string name() const override { return "nice"; }
+  InstanceMasks segment(const cv::Mat&, const cv::Mat&, const SegmentationContext&) override {
+    own = threadNice();
+    std::thread([this] { child = threadNice(); }).join();
+    return {};
+  }
+  static int threadNice() { return getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid))); }
+  int own = -100, child = -100;
+};
+
+TEST(AsyncSegmenter, ItsWorkerAndTheThreadsItStartsRunNicenessLevelsBelowTheCaller) {
+  const int base = NiceRecordingSegmenter::threadNice();
+  if (base + 3 > 19) GTEST_SKIP() << "already at nice " << base;
+  auto recorder = std::make_unique<NiceRecordingSegmenter>();
+  NiceRecordingSegmenter* r = recorder.get();
+  {
+    AsyncSegmenter seg(std::move(recorder), false, 3);
+    seg.submit(requestFor(1));
+    seg.wait(1);
+    EXPECT_EQ(r->own, base + 3);
+    EXPECT_EQ(r->child, base + 3);
+  }
+  EXPECT_EQ(NiceRecordingSegmenter::threadNice(), base);  // the caller's thread is untouched
+  auto plain = std::make_unique<NiceRecordingSegmenter>();
+  NiceRecordingSegmenter* p = plain.get();
+  AsyncSegmenter seg(std::move(plain));
+  seg.submit(requestFor(2));
+  seg.wait(2);
+  EXPECT_EQ(p->own, base);
 }
 
 TEST(AsyncSegmenter, ErrorsAreReportedNotThrownAcrossThreads) {

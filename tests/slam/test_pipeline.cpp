@@ -141,6 +141,7 @@ TEST(Pipeline, ConfigSectionsAndUnknownKeys) {
 mode: lidar
 max_segmentation_lag: 4
 segmentation_lookahead: 2
+segmentation_niceness: 4
 deterministic_masks: true
 keyframes: {max_interval: 3}
 fusion: {resolution: 0.3, moving: {enabled: false}}
@@ -151,6 +152,7 @@ fusion: {resolution: 0.3, moving: {enabled: false}}
   EXPECT_EQ(c.mode, PipelineMode::kLidar);
   EXPECT_EQ(c.max_segmentation_lag, 4);
   EXPECT_EQ(c.segmentation_lookahead, 2);
+  EXPECT_EQ(c.segmentation_niceness, 4);
   EXPECT_EQ(c.keyframes.max_interval, 3);
   EXPECT_DOUBLE_EQ(c.fusion.resolution, 0.3);
   EXPECT_TRUE(c.deterministic_masks);

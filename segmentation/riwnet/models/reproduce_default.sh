@@ -96,6 +96,8 @@ if has thresholds; then
   # 60 short scenes no training saw (also the 88-scene experiment's extra data, README).
   [[ -f "$WORK/seg_data_s4/dataset.json" ]] ||
     "$CLI" synth-dataset --out "$WORK/seg_data_s4" --seed 4 --scenes 60 --frames 16 --test-fraction 0.1
+  # All 60 unseen scenes: the README's most reliable unseen-seed figure (73.64 %).
+  "$CLI" segment-eval --model "$MODEL" --data "$WORK/seg_data_s4" --split all --json > "$WORK/eval_unseen_seed4.json"
   for t in 0.3 0.4 0.5; do
     # The network's masks alone (lidar_refine=0), as the README's table.
     opts=(--segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option "score_threshold=$t"

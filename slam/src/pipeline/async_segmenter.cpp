@@ -1,17 +1,21 @@
 #include <riw/core/error.hpp>
 #include <riw/core/timing.hpp>
 #include <riw/slam/pipeline/async_segmenter.hpp>
+#include <riw/slam/pipeline/thread_priority.hpp>
 
 #include <algorithm>
 #include <chrono>
 
 namespace riw::slam {
 
-AsyncSegmenter::AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only)
+AsyncSegmenter::AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only, int niceness)
     : segmenter_(std::move(segmenter)), name_(segmenter_ ? segmenter_->name() : "none"), latest_only_(latest_only) {
   if (!segmenter_) throw Error("AsyncSegmenter needs a segmenter");
   needs_ = segmenter_->needs();
-  worker_ = std::thread([this] { workerLoop(); });
+  worker_ = std::thread([this, niceness] {
+    lowerThreadPriority(niceness);
+    workerLoop();
+  });
 }
 
 AsyncSegmenter::~AsyncSegmenter() {

@@ -8,14 +8,11 @@
 #include <riw/slam/lidar/preprocess.hpp>
 #include <riw/slam/map/transform_cloud.hpp>
 #include <riw/slam/pipeline/pipeline.hpp>
+#include <riw/slam/pipeline/thread_priority.hpp>
 
 #include <spdlog/spdlog.h>
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -57,6 +54,7 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
   root.get("max_mask_wait_ms", c.max_mask_wait_ms, 0.0, 1e6);
   root.get("max_mask_lag", c.max_mask_lag, 0, 1000);
   root.get("fusion_niceness", c.fusion_niceness, 0, 19);
+  root.get("segmentation_niceness", c.segmentation_niceness, 0, 19);
   root.get("deterministic_masks", c.deterministic_masks);
   root.get("oracle_full_scan", c.oracle_full_scan);
   root.get("hypothesis_disagreement_m", c.hypothesis_disagreement_m, 0.0, 1000.0);
@@ -74,16 +72,6 @@ PipelineConfig PipelineConfig::fromConfig(ConfigReader& root) {
 }
 
 namespace {
-/// Lowers the calling thread's scheduling priority by `increment` nice levels (on Linux nice
-/// values are per thread); best effort.
-void lowerThreadPriority(int increment) {
-  if (increment <= 0) return;
-  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
-  errno = 0;
-  const int current = getpriority(PRIO_PROCESS, tid);
-  if (errno == 0) setpriority(PRIO_PROCESS, tid, std::min(19, current + increment));
-}
-
 /// LiDAR registers only keyframes in visual-lidar mode: it can afford denser planar features.
 lidar::LidarOdometryConfig lidarConfigFor(const PipelineConfig& c) {
   lidar::LidarOdometryConfig l = c.lidar;
@@ -147,7 +135,8 @@ struct Pipeline::Impl {
     if (config.mode == PipelineMode::kVisualLidar) dynamic.emplace(c.dynamic, k, size);
     if (seg) {
       oracle = seg->name() == "oracle";
-      if (seg->name() != "none") segmenter = std::make_unique<AsyncSegmenter>(std::move(seg), !waitsForMasks());
+      if (seg->name() != "none")
+        segmenter = std::make_unique<AsyncSegmenter>(std::move(seg), !waitsForMasks(), c.segmentation_niceness);
     }
     if (config.fuse_map) fusion = std::make_unique<MapFusion>(config.fusion);
     worker = std::make_unique<BackgroundWorker>();

@@ -58,7 +58,8 @@ class MaskSource {
 
 class AsyncSegmenter : public MaskSource {
  public:
-  explicit AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only = false);
+  /// The worker runs `niceness` nice levels below the caller's thread (thread_priority.hpp).
+  explicit AsyncSegmenter(std::unique_ptr<MotionSegmenter> segmenter, bool latest_only = false, int niceness = 0);
   ~AsyncSegmenter() override;  // finishes queued requests, then joins
   AsyncSegmenter(const AsyncSegmenter&) = delete;
   AsyncSegmenter& operator=(const AsyncSegmenter&) = delete;

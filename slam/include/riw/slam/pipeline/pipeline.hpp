@@ -95,6 +95,10 @@ struct PipelineConfig {
   /// has to be done by finish(), while tracking sets the frame rate and the segmenter which
   /// keyframes get masks (2 cores: the three compete).
   int fusion_niceness = 10;
+  /// Nice levels the segmenter's worker (and its LibTorch threads) runs below tracking, above
+  /// fusion. riwnet on the 300-frame highway at 10 Hz (bench_pipeline): late frames 46 / 35 / 25
+  /// at 0 / 5 / 10, keyframes masked 139 / 143 / 145 of ~155.
+  int segmentation_niceness = 5;
   /// Visual-lidar mode: lidar.plane_voxel of the keyframe registration (0 = lidar.plane_voxel).
   /// LiDAR runs on keyframes only (~40 % of the frames), so it affords denser planes than lidar
   /// mode's 1.0 m: 400-frame static urban t_err 0.066 % -> 0.042 % (lidar mode: 0.050 %).
@@ -133,7 +137,7 @@ struct PipelineConfig {
 
   /// Reads keys mode, fuse_map, fusion_min_distance, visibility_min_distance, window_refinement,
   /// segmentation_policy, max_segmentation_lag, segmentation_lookahead, max_mask_wait_ms, max_mask_lag, deterministic_masks,
-  /// fusion_niceness, oracle_full_scan, hypothesis_disagreement_m,
+  /// fusion_niceness, segmentation_niceness, oracle_full_scan, hypothesis_disagreement_m,
   /// keyframe_plane_voxel and
   /// the sections above.
   /// The caller calls finish() on the root reader.
