@@ -12,7 +12,8 @@
 //   [RIW_PIPELINE_RATE_HZ=10] [RIW_PIPELINE_SEGMENTER_DELAY_MS=250] ./build/tests/bench_pipeline
 // RIW_PIPELINE_RATE_HZ plays the frames back in real time (frame i no earlier than i / rate s
 // after the start, as a sensor delivers them) and reports how late frames were processed: the
-// pipeline keeps up when no frame finishes more than a frame period late. Without it frames
+// pipeline keeps up when no frame finishes more than a frame period late (frames_per_s counts the
+// whole run, finish() included; stream_frames_per_s the frames alone). Without it frames
 // follow each other at once (the pipeline's capacity; a slow segmenter then gets fewer frames of
 // time per keyframe than in real time, so fewer keyframes get masks). LibTorch segmenters run one
 // forward pass before the clock starts (their first one allocates and is ~5x slower).
@@ -181,6 +182,7 @@ void BM_PipelineVisualLidarWithFusion(benchmark::State& state) {
         late_frames += late_ms > 0;
       }
     }
+    const double stream_ms = wall.elapsedMs();  // the last frame processed; finish() flushes after it
     pipeline.finish();
     const double ms = wall.elapsedMs();
     const double cpu_ms = processCpuMs() - cpu_before, main_cpu_ms = threadCpuMs() - main_before;
@@ -200,6 +202,9 @@ void BM_PipelineVisualLidarWithFusion(benchmark::State& state) {
     const SampleStats frame_ms = pipeline.timings().stats("frame_total");
     state.counters["ms_per_frame"] = per_frame;
     state.counters["frames_per_s"] = 1000.0 / per_frame;
+    // The rate frames are taken at while they stream in, without the end-of-run flush (the last
+    // segmentation, the fusion of the last keyframes).
+    state.counters["stream_frames_per_s"] = 1000.0 * static_cast<double>(n) / stream_ms;
     state.counters["cpu_ms_per_frame"] = cpu_ms / static_cast<double>(n);
     state.counters["main_cpu_ms_per_frame"] = main_cpu_ms / static_cast<double>(n);
     state.counters["max_frame_ms"] = frame_ms.max;
