@@ -96,8 +96,11 @@ if has thresholds; then
   # 60 short scenes no training saw (also the 88-scene experiment's extra data, README).
   [[ -f "$WORK/seg_data_s4/dataset.json" ]] ||
     "$CLI" synth-dataset --out "$WORK/seg_data_s4" --seed 4 --scenes 60 --frames 16 --test-fraction 0.1
-  # All 60 unseen scenes: the README's most reliable unseen-seed figure (73.64 %).
+  # All 60 unseen scenes: the README's most reliable unseen-seed figure (73.64 %); 30 of seed 5 (77.53 %).
   "$CLI" segment-eval --model "$MODEL" --data "$WORK/seg_data_s4" --split all --json > "$WORK/eval_unseen_seed4.json"
+  [[ -f "$WORK/seg_data_s5/dataset.json" ]] ||
+    "$CLI" synth-dataset --out "$WORK/seg_data_s5" --seed 5 --scenes 30 --frames 16 --test-fraction 0.1
+  "$CLI" segment-eval --model "$MODEL" --data "$WORK/seg_data_s5" --split all --json > "$WORK/eval_unseen_seed5.json"
   for t in 0.3 0.4 0.5; do
     # The network's masks alone (lidar_refine=0), as the README's table.
     opts=(--segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option "score_threshold=$t"
