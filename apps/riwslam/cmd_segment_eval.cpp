@@ -22,7 +22,6 @@
 //     (riw/segmentation/moving_point_iou.hpp).
 // The model runs as the registry's "riwnet" MotionSegmenter; --segmenter NAME [--segmenter-option
 // KEY=VALUE ...] scores any other registered segmenter instead (oracle, torchscript, ...).
-#include <riw/core/atomic_file.hpp>
 #include <riw/core/error.hpp>
 #include <riw/core/text_table.hpp>
 #include <riw/datasets/kitti_io.hpp>
@@ -137,7 +136,6 @@ int runKittiEval(const SegmentEvalOptions& o) {
   const std::vector<SE3> poses_velo = o.poses.empty() ? std::vector<SE3>{} : readVelodynePoses(o.poses, seq);
   auto segmenter = makeScoredSegmenter(o);
   const PointMetricConfig config;
-  if (!o.overlay.empty()) ensureDirectory(o.overlay);
   const KittiScores scores = scoreOnKittiLabels(*segmenter, seq, true, config, poses_velo, o.overlay);
   const PointMetricCounts& c = scores.image;
   const MovingPointCounts& mos = scores.points;

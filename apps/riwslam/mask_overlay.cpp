@@ -49,4 +49,15 @@ cv::Mat renderInstanceOverlay(const cv::Mat& bgr, const cv::Mat& ids, double alp
   return out;
 }
 
+cv::Mat renderLabelledPointOverlay(const cv::Mat& bgr, const cv::Mat& ids, const std::vector<ProjectedLabel>& points) {
+  cv::Mat out = renderInstanceOverlay(bgr, ids);
+  for (const ProjectedLabel& p : points) {
+    if (p.pixel.x < 0 || p.pixel.y < 0 || p.pixel.x >= ids.cols || p.pixel.y >= ids.rows) continue;
+    const bool in_mask = ids.at<uint16_t>(p.pixel) != 0;
+    if (!p.moving && !in_mask) continue;
+    out.at<cv::Vec3b>(p.pixel) = p.moving ? cv::Vec3b(0, 255, 0) : cv::Vec3b(0, 0, 255);
+  }
+  return out;
+}
+
 }  // namespace riw::app

@@ -112,17 +112,6 @@ std::vector<SE3> readVelodynePoses(const std::string& path, const KittiSequence&
   return velo;
 }
 
-cv::Mat renderLabelledPointOverlay(const cv::Mat& bgr, const cv::Mat& ids, const std::vector<ProjectedLabel>& points) {
-  cv::Mat out = renderInstanceOverlay(bgr, ids);
-  for (const ProjectedLabel& p : points) {
-    if (p.pixel.x < 0 || p.pixel.y < 0 || p.pixel.x >= ids.cols || p.pixel.y >= ids.rows) continue;
-    const bool in_mask = ids.at<uint16_t>(p.pixel) != 0;
-    if (!p.moving && !in_mask) continue;
-    out.at<cv::Vec3b>(p.pixel) = p.moving ? cv::Vec3b(0, 255, 0) : cv::Vec3b(0, 0, 255);
-  }
-  return out;
-}
-
 KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress,
                                const PointMetricConfig& config, const std::vector<SE3>& poses_velo,
                                const std::string& overlay_dir) {
@@ -132,6 +121,7 @@ KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& 
     throw Error(std::to_string(poses_velo.size()) + " poses for the " + std::to_string(sequence.size()) + " frames of " +
                 sequence.directory());
   SequencePairReader reader(sequence, "image_2");
+  if (!overlay_dir.empty()) ensureDirectory(overlay_dir);
   const bool neighbours = segmenter.needs().neighbour_scans;
   FrameContent what;  // scan + labels
   std::map<size_t, Frame> frames;  // the frames t-1, t, t+1 read so far

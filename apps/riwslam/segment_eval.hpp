@@ -56,14 +56,9 @@ std::vector<SE3> readVelodynePoses(const std::string& path, const KittiSequence&
 /// and for a segmenter that needs them the scans t-1, t+1 with their poses in frame t from
 /// `poses_velo` (T_world_velo per frame; empty: no poses, the segmenter estimates them). Throws
 /// riw::Error naming the folder when the sequence has no labels or no image_2. With
-/// `overlay_dir`, writes overlay_dir/NNNNNN.png per frame (renderLabelledPointOverlay).
+/// `overlay_dir`, writes overlay_dir/NNNNNN.png per frame (mask_overlay.hpp's renderLabelledPointOverlay).
 KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& sequence, bool progress = true,
                                const PointMetricConfig& config = {}, const std::vector<SE3>& poses_velo = {},
                                const std::string& overlay_dir = "");
-
-/// image_2 with the predicted instances tinted and the labelled scan points drawn on it: moving
-/// points green, static points inside a mask red (the point precision's losses); static points
-/// outside every mask are not drawn.
-cv::Mat renderLabelledPointOverlay(const cv::Mat& bgr, const cv::Mat& ids, const std::vector<ProjectedLabel>& points);
 
 }  // namespace riw::app

@@ -136,8 +136,11 @@ TEST(LidarMotionKitti, InThePipelineItRemovesMovingPointsTheCameraDoesNotSee) {
   // predicted poses; the flagged points leave the keyframes' scans, moving cars included.
   RIW_REQUIRE_DATA("kitti-mini/sequences/01");
   const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/01"));
-  slam::Pipeline pipeline(slam::PipelineConfig{}, seq.calibration(), seq.imageSize(),
-                          std::make_unique<LidarMotionSegmenter>());
+  // Masks at a fixed lag: every keyframe is segmented whatever the machine's load (the segmenter
+  // runs below tracking's priority and under a loaded ctest could fall behind and skip one).
+  slam::PipelineConfig config;
+  config.deterministic_masks = true;
+  slam::Pipeline pipeline(config, seq.calibration(), seq.imageSize(), std::make_unique<LidarMotionSegmenter>());
   FrameContent content;
   content.image = true;
   for (size_t i = 0; i < seq.size(); ++i) {
@@ -159,8 +162,8 @@ TEST(LidarMotionKitti, InThePipelineItRemovesMovingPointsTheCameraDoesNotSee) {
   EXPECT_EQ(segmented, pipeline.keyframeReports().size());
   std::printf("kitti-mini 01 pipeline: %zu points removed by the dynamic filter, %zu flagged outside the masks\n",
               removed_by_filter, flagged);
-  // Measured: 1,936-1,983 points removed, 91-223 of them flagged outside the masks (the
-  // keyframes' timing varies run to run); limits at 1/1.5 and 1/3.
+  // Measured: 2,213 points removed, 146 of them flagged outside the masks, the same under load
+  // (with masks as ready: 1,936-1,983 and 91-223); the limits stay as set then.
   EXPECT_GT(flagged, 30u);
   EXPECT_GT(removed_by_filter, 1290u);
   // What was removed is mostly moving (the labels travel with the removed points).

@@ -129,11 +129,11 @@ ScanObjects scanObjects(const cv::Mat& ids, const PointCloud& scan, const KittiC
   return s;
 }
 
-/// What a mask holds: its returns per owner, and the pixels of its returns per cluster.
+/// What a mask holds: its returns per owner, and the box of its returns per cluster.
 struct Holding {
   size_t total = 0;
   std::map<int, size_t> per_owner;
-  std::map<int, std::vector<cv::Point>> cluster_pixels;
+  std::map<int, cv::Rect> cluster_boxes;
 };
 
 std::map<uint16_t, Holding> holdings(const cv::Mat& ids, const ScanObjects& s) {
@@ -144,7 +144,7 @@ std::map<uint16_t, Holding> holdings(const cv::Mat& ids, const ScanObjects& s) {
     Holding& h = held[id];
     ++h.total;
     ++h.per_owner[s.owner_of[r]];
-    if (s.owner_of[r] >= 0) h.cluster_pixels[s.owner_of[r]].push_back(s.returns[r].pixel);
+    if (s.owner_of[r] >= 0) h.cluster_boxes[s.owner_of[r]] |= cv::Rect(s.returns[r].pixel, cv::Size(1, 1));
   }
   return held;
 }
@@ -186,7 +186,7 @@ cv::Mat cutToObject(const cv::Mat& ids, uint16_t id, cv::Rect& roi, const Holdin
   grown = shape.object_sized && h.per_owner.at(object) >= config.grow_share * shape.in_image;
   const cv::Rect image({}, ids.size());
   if (grown) roi = (roi | padded(shape.box, config)) & image;
-  const cv::Rect box = padded(cv::boundingRect(h.cluster_pixels.at(object)), config) & roi;
+  const cv::Rect box = padded(h.cluster_boxes.at(object), config) & roi;
   const cv::Mat owner = s.owner(roi);
   cv::Mat gaps = cv::Mat::zeros(roi.size(), CV_8UC1);
   const cv::Rect local = box - roi.tl();
@@ -211,7 +211,8 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   out.ids = cv::Mat::zeros(masks.ids.size(), CV_16UC1);
   if (masks.scores.empty()) return out;
   const ScanObjects objects = scanObjects(masks.ids, scan, calib, config);
-  std::map<uint16_t, Holding> held = holdings(masks.ids, objects);
+  const std::map<uint16_t, Holding> held = holdings(masks.ids, objects);
+  const Holding no_returns;  // a mask that no return falls in
   const std::map<uint16_t, cv::Rect> boxes = idBoxes(masks.ids);
 
   // Lower scores first, so a higher score keeps a pixel two instances claim.
@@ -223,7 +224,8 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
     const auto box = boxes.find(id);
     if (box == boxes.end()) continue;  // a score without pixels
     cv::Rect roi = box->second;
-    const Holding& h = held[id];
+    const auto holding = held.find(id);
+    const Holding& h = holding != held.end() ? holding->second : no_returns;
     size_t on_objects = 0;
     const int object = objectOf(h, objects.shapes, on_objects);
     cv::Mat keep;

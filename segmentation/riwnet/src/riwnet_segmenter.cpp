@@ -74,8 +74,7 @@ InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& im
   if (!config_.lidar_refine || !ctx.scan || !ctx.calib) return masks;
   lidar_motion::MaskRefinementCounts counts;
   masks = lidar_motion::refineMasksWithScan(masks, *ctx.scan, *ctx.calib, {}, &counts);
-  refinement_.instances += counts.instances, refinement_.cut += counts.cut, refinement_.grown += counts.grown;
-  refinement_.dropped += counts.dropped, refinement_.unsupported += counts.unsupported;
+  refinement_ += counts;
   return masks;
 }
 

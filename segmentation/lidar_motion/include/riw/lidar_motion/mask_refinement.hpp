@@ -49,6 +49,11 @@ struct MaskRefinementCounts {
   size_t grown = 0;        // of them, grown to the whole cluster
   size_t dropped = 0;      // on the ground
   size_t unsupported = 0;  // too few non-ground returns: unchanged
+
+  MaskRefinementCounts& operator+=(const MaskRefinementCounts& o) {
+    instances += o.instances, cut += o.cut, grown += o.grown, dropped += o.dropped, unsupported += o.unsupported;
+    return *this;
+  }
 };
 
 /// `masks` (CV_16UC1 ids of the camera's image) refined with `scan` (velodyne frame); ids and
