@@ -167,7 +167,7 @@ int runKittiEval(const SegmentEvalOptions& o) {
                 c.falseInstancesPerFrame(), c.false_instances, config.min_false_points);
     std::printf("moving-point IoU (MOS)     %7.2f %%  (whole scans: TP %zu, FP %zu, FN %zu; %s)\n", 100.0 * mos.iou(),
                 mos.true_positives, mos.false_positives, mos.false_negatives,
-                segmenter->needs().neighbour_scans ? "the segmenter's own point flags"
+                scores.flagged_frames > 0 ? "the segmenter's own point flags"
                                                    : "points projecting into masks, none outside image_2");
   }
   std::fflush(stdout);

@@ -161,6 +161,7 @@ KittiScores scoreOnKittiLabels(MotionSegmenter& segmenter, const KittiSequence& 
     total.image += countPointMetrics(ids, labelled, config);
     if (!overlay_dir.empty())
       writeImageAtomic(overlay_dir + "/" + kitti::frameName(t) + ".png", renderLabelledPointOverlay(image_t, ids, labelled));
+    total.flagged_frames += masks.moving_points.empty() ? 0 : 1;
     total.points += countMovingPoints(current.scan.label,
                                       predictedMovingPoints(ids, masks.moving_points, current.scan, sequence.calibration()));
     bar.tick();

@@ -39,6 +39,7 @@ class SequencePairReader {
 struct KittiScores {
   PointMetricCounts image;   // masks against the labels projected into image_2
   MovingPointCounts points;  // SemanticKITTI-MOS: the segmenter's moving points of the whole scan
+  size_t flagged_frames = 0; // frames where the segmenter flagged points itself (else: its masks' points)
 };
 
 /// Per-point moving predictions of a segmenter's output for `scan`: its per-point flags when it

@@ -17,17 +17,10 @@ namespace {
 
 using slam::box_scene::Box;
 using slam::box_scene::castScan;
+using slam::box_scene::pointsOnBox;
 using slam::box_scene::poseAt;
 
 Box carAt(float x, float y = -1.f) { return {{x, y, 0.f}, {x + 4.f, y + 2.f, 1.5f}}; }
-
-std::vector<uint32_t> pointsIn(const PointCloud& scan, const Box& world_box) {
-  std::vector<uint32_t> out;
-  for (uint32_t i = 0; i < scan.size(); ++i)
-    if (world_box.contains(scan.xyz[i] + Eigen::Vector3f(0.f, 0.f, 1.73f), 0.05f) && scan.xyz[i].z() > -1.5f)
-      out.push_back(i);
-  return out;
-}
 
 TEST(ColumnIndex, FindsExactlyThePointsInsideABox) {
   const PointCloud scan = castScan(0.f, {carAt(8.f)});
@@ -48,7 +41,7 @@ TEST(ClusterShift, RecoversAKnownShiftOfACar) {
   // 0.1 m to the left: the fit in scan t's frame.
   const PointCloud t = castScan(0.f, {carAt(8.f, 2.f)});
   const PointCloud other = castScan(0.f, {carAt(8.3f, 2.1f)});
-  const std::vector<uint32_t> car = pointsIn(t, carAt(8.f, 2.f));
+  const std::vector<uint32_t> car = pointsOnBox(t, carAt(8.f, 2.f));
   ASSERT_GT(car.size(), 200u);
   const ShiftFit fit = fitClusterShift(t, car, other, ColumnIndex(other), SE3(), Eigen::Vector2f::Zero(), ClusterShiftConfig{});
   ASSERT_TRUE(fit.converged);
@@ -128,7 +121,7 @@ TEST(ClusterShift, ACreepingCarTooSlowForTheSeeThroughTestIsFlaggedByItsShift) {
   const ScanMotion m = detectMovingClusters(s.t, s.neighbours, c);
   ASSERT_EQ(m.clusters.size(), 1u);
   EXPECT_EQ(m.shifted_clusters, 1u);
-  const std::vector<uint32_t> car = pointsIn(s.t, carAt(8.f));
+  const std::vector<uint32_t> car = pointsOnBox(s.t, carAt(8.f));
   size_t on_car = 0;
   for (uint32_t i : car) on_car += m.moving[i];
   EXPECT_GT(on_car, car.size() * 3 / 4);

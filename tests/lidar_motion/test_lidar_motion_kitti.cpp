@@ -6,6 +6,7 @@
 #include <riw/lidar_motion/autolabel.hpp>
 #include <riw/lidar_motion/lidar_motion_segmenter.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
+#include <riw/lidar_motion/static_check.hpp>
 #include <riw/segmentation/moving_point_iou.hpp>
 #include <riw/slam/pipeline/pipeline.hpp>
 
@@ -172,6 +173,56 @@ TEST(LidarMotionKitti, InThePipelineItRemovesMovingPointsTheCameraDoesNotSee) {
   for (uint32_t l : removed.label) moving += isMovingClass(labelClass(l));
   ASSERT_EQ(removed.label.size(), removed.size());
   EXPECT_GT(moving, removed.size() / 2);
+}
+
+/// Car instances (SemanticKITTI class `label`, >= 100 points within 40 m) of frames 1-8 of a
+/// kitti-mini sequence, and how many of them stand still against t-1 and t+1 at the poses
+/// ContextNeighbours estimates (no ground truth: 08 has none).
+struct StillCars {
+  size_t cars = 0, still = 0;
+};
+
+StillCars stillCars(const std::string& name, uint32_t label) {
+  const KittiSequence seq = KittiSequence::open(test::sharedData("kitti-mini/sequences/" + name));
+  FrameContent what;
+  what.labels = true;
+  std::vector<PointCloud> scans;
+  for (size_t i = 0; i < seq.size(); ++i) scans.push_back(seq.load(i, what).scan);
+  StillCars s;
+  ContextNeighbours source;
+  for (size_t i = 1; i + 1 < scans.size(); ++i) {
+    SegmentationContext ctx;
+    ctx.scan = &scans[i];
+    ctx.previous_scan = &scans[i - 1];
+    ctx.next_scan = &scans[i + 1];
+    const std::vector<NeighbourScan>& neighbours = source.of(ctx);
+    std::map<uint32_t, std::vector<uint32_t>> instances;
+    for (uint32_t p = 0; p < scans[i].size(); ++p)
+      if ((scans[i].label[p] & 0xFFFF) == label && scans[i].xyz[p].norm() < 40.f) instances[scans[i].label[p] >> 16].push_back(p);
+    for (const auto& [id, points] : instances) {
+      if (points.size() < 100) continue;
+      ++s.cars;
+      s.still += standsStill(scans[i], points, neighbours, StaticCheckConfig{});
+    }
+  }
+  std::printf("kitti-mini %s: %zu of %zu cars (class %u) stand still\n", name.c_str(), s.still, s.cars, label);
+  return s;
+}
+
+TEST(LidarMotionKitti, ParkedCarsStandStillMovingOnesDoNot) {
+  RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/sequences/05", "kitti-mini/sequences/08");
+  constexpr uint32_t kCar = 10, kMovingCar = 252;
+  const StillCars parked05 = stillCars("05", kCar), moving01 = stillCars("01", kMovingCar);
+  const StillCars waiting08 = stillCars("08", kMovingCar);
+  // Measured (printed): 05 13 of 13 parked cars stand still, 01 0 of 8 moving cars, 08 14 of
+  // its 24 labelled-moving car instances.
+  ASSERT_GT(parked05.cars, 10u);
+  EXPECT_GE(parked05.still * 5, parked05.cars * 4);
+  ASSERT_GT(moving01.cars, 5u);
+  EXPECT_EQ(moving01.still, 0u);
+  // 08's labelled-moving cars beside the road wait at the junction in these frames: they stand
+  // still, which is why the riwnet segmenter's static_check is off by default.
+  EXPECT_GE(waiting08.still, waiting08.cars / 2);
 }
 
 }  // namespace

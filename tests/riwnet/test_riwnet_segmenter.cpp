@@ -93,16 +93,25 @@ TEST(RiWNetSegmenter, ItsScoreThresholdGivesTheInstancesAboveItOfAnUnthresholded
 /// The camera of the 100 x 70 test images (f = 50 px).
 KittiCalibration forwardCamera() { return ::riw::test::forwardCamera(50, 50, 35); }
 
-TEST(RiWNetSegmenter, CutsItsMasksToTheScanWhenTheContextHasOne) {
-  ::riw::test::TempDir dir;
-  const std::string model = savedModel(dir);
-  // The road 1.73 m below and a box 1.5 m high, 6-8 m ahead, 4 m wide: the random model's masks
-  // fall on both.
+/// The road 1.73 m below the sensor (x 2-20 m, y +-12 m) and a box 6-8 m ahead, 4 m wide,
+/// 1.5 m high: its front face, and its sides when `sides`.
+PointCloud roadAndBox(bool sides) {
   PointCloud scan;
   for (float y = -12.f; y <= 12.f; y += 0.05f)
     for (float x = 2.f; x <= 20.f; x += 0.1f) scan.push({x, y, -1.73f}, 0.f);
-  for (float y = -2.f; y <= 2.f; y += 0.05f)
-    for (float z = -1.73f; z <= -0.23f; z += 0.05f) scan.push({6.f, y, z}, 0.f);
+  for (float z = -1.73f; z <= -0.23f; z += 0.05f) {
+    for (float y = -2.f; y <= 2.f; y += 0.05f) scan.push({6.f, y, z}, 0.f);
+    for (float x = 6.05f; sides && x <= 8.f; x += 0.05f) scan.push({x, -2.f, z}, 0.f), scan.push({x, 2.f, z}, 0.f);
+  }
+  return scan;
+}
+
+TEST(RiWNetSegmenter, CutsItsMasksToTheScanWhenTheContextHasOne) {
+  ::riw::test::TempDir dir;
+  const std::string model = savedModel(dir);
+  // The road 1.73 m below and a box front 1.5 m high, 6 m ahead, 4 m wide: the random model's
+  // masks fall on both.
+  const PointCloud scan = roadAndBox(false);
   const KittiCalibration calib = forwardCamera();
   SegmentationContext ctx;
   ctx.scan = &scan;
@@ -120,17 +129,54 @@ TEST(RiWNetSegmenter, CutsItsMasksToTheScanWhenTheContextHasOne) {
   EXPECT_EQ(refining.refinementCounts().cut + refining.refinementCounts().dropped, counts.cut + counts.dropped);
   EXPECT_GT(counts.cut + counts.dropped, 0u);
   EXPECT_GT(cv::countNonZero(raw.ids != refined.ids), 0);
+  // The static check is off by default: the segmenter asks for no neighbour scans.
+  EXPECT_FALSE(refining.needs().neighbour_scans);
+  EXPECT_EQ(refining.staticCheckCounts().judged, 0u);
   // Without a scan in the context, the network's masks as they are.
   const InstanceMasks no_scan = refining.segment(image(3), image(4), {});
   const InstanceMasks no_scan_plain = plain.segment(image(3), image(4), {});
   EXPECT_EQ(cv::countNonZero(no_scan.ids != no_scan_plain.ids), 0);
 }
 
+TEST(RiWNetSegmenter, WithStaticCheckItDropsTheMasksOfObjectsThatStandStill) {
+  ::riw::test::TempDir dir;
+  const std::string model = savedModel(dir);
+  // The road and a box 6-8 m ahead, its front and both sides scanned; the neighbour scans are
+  // the same scan (the ego car waits, the box stands still).
+  const PointCloud scan = roadAndBox(true);
+  const KittiCalibration calib = forwardCamera();
+  SegmentationContext ctx;
+  ctx.scan = &scan;
+  ctx.calib = &calib;
+  ctx.previous_scan = ctx.next_scan = &scan;
+  ctx.T_t_tm1 = ctx.T_t_t1 = SE3();
+
+  const SegmenterOptions base = {{"model", model}, {"score_threshold", "0"}, {"threads", "1"}};
+  SegmenterOptions with_check = base;
+  with_check["static_check"] = "1";
+  RiWNetSegmenter checking(riwnetConfigFromOptions(with_check)), cutting(riwnetConfigFromOptions(base));
+  EXPECT_TRUE(checking.needs().neighbour_scans);
+  const InstanceMasks cut = cutting.segment(image(1), image(2), ctx);
+  const InstanceMasks checked = checking.segment(image(1), image(2), ctx);
+  const lidar_motion::StaticCheckCounts& counts = checking.staticCheckCounts();
+  ASSERT_GT(counts.judged, 0u);
+  EXPECT_EQ(counts.dropped, counts.judged);  // every mask cut to the box
+  EXPECT_EQ(checked.scores.size() + counts.dropped, cut.scores.size());
+  for (const auto& [id, score] : checked.scores) {
+    ASSERT_EQ(cut.scores.count(id), 1u);
+    EXPECT_EQ(cv::countNonZero(checked.ids == id), cv::countNonZero(cut.ids == id));
+  }
+}
+
 TEST(RiWNetSegmenter, BadOptionsAndModelsGiveClearErrors) {
   ::riw::test::TempDir dir;
   EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"modle", "x.pt"}}); }),
-            "riwnet segmenter: unknown option 'modle' (known: lidar_refine, mask_threshold, model, score_threshold, threads)");
+            "riwnet segmenter: unknown option 'modle' (known: lidar_refine, mask_threshold, model, score_threshold, "
+            "static_check, threads)");
   EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"lidar_refine", "2"}}); }), "riwnet segmenter: lidar_refine must be 0 or 1");
+  EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"static_check", "yes"}}); }),
+            "segmenter option 'static_check': not a number: 'yes'");
+  EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"static_check", "3"}}); }), "riwnet segmenter: static_check must be 0 or 1");
   EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"score_threshold", "high"}}); }),
             "segmenter option 'score_threshold': not a number: 'high'");
   EXPECT_EQ(errorOf([] { riwnetConfigFromOptions({{"mask_threshold", "1.5"}}); }), "riwnet segmenter: mask_threshold must be in (0, 1)");

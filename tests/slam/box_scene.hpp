@@ -56,6 +56,16 @@ inline PointCloud castScan(float x, const std::vector<Box>& boxes, bool road = t
 /// The sensor pose of castScan(x, ...).
 inline SE3 poseAt(float x) { return SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0.0, 1.73)); }
 
+/// The points of a scan cast at x = 0 (castScan(0, ...)) on `world_box`, above the road's lowest
+/// 0.23 m.
+inline std::vector<uint32_t> pointsOnBox(const PointCloud& scan, const Box& world_box) {
+  std::vector<uint32_t> out;
+  for (uint32_t i = 0; i < scan.size(); ++i)
+    if (world_box.contains(scan.xyz[i] + Eigen::Vector3f(0.f, 0.f, 1.73f), 0.05f) && scan.xyz[i].z() > -1.5f)
+      out.push_back(i);
+  return out;
+}
+
 /// A street: walls on both sides with doorways, a wall across the end, parked boxes.
 inline std::vector<Box> street() {
   return {Box{{-30.f, 7.f, 0.f}, {-5.f, 7.5f, 6.f}},  Box{{-3.f, 7.f, 0.f}, {25.f, 7.5f, 8.f}},

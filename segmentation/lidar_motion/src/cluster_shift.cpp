@@ -135,19 +135,24 @@ ShiftFit fitClusterShift(const PointCloud& scan_t, const std::vector<uint32_t>& 
 
 double shiftObservability(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const Eigen::Vector2f& direction,
                           size_t max_points) {
-  if (cluster.size() < static_cast<size_t>(kNormalNeighbours)) return 0;
+  const Eigen::Vector2d u = direction.cast<double>();
+  return u.dot(horizontalNormalMoments(scan_t, cluster, max_points) * u);
+}
+
+Eigen::Matrix2d horizontalNormalMoments(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, size_t max_points) {
+  Eigen::Matrix2d sum = Eigen::Matrix2d::Zero();
+  if (cluster.size() < static_cast<size_t>(kNormalNeighbours)) return sum;
   std::vector<Eigen::Vector3f> points;
   points.reserve(cluster.size());
   for (uint32_t i : cluster) points.push_back(scan_t.xyz[i]);
   const slam::lidar::KdTree tree(points);
   const size_t stride = std::max<size_t>(1, cluster.size() / std::max<size_t>(1, max_points));
-  double sum = 0;
   size_t n = 0;
   for (size_t k = 0; k < points.size(); k += stride, ++n) {
-    const double along = surfaceNormal(tree, points[k]).head<2>().dot(direction);
-    sum += along * along;
+    const Eigen::Vector2d h = surfaceNormal(tree, points[k]).head<2>().cast<double>();
+    sum += h * h.transpose();
   }
-  return n ? sum / static_cast<double>(n) : 0.0;
+  return n ? Eigen::Matrix2d(sum / static_cast<double>(n)) : sum;
 }
 
 Eigen::Vector2f fittedVelocity(const std::vector<std::pair<double, Eigen::Vector2f>>& shifts) {

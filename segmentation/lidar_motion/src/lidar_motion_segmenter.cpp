@@ -38,34 +38,6 @@ int parseIterations(const std::string& key, const std::string& value) {
   return static_cast<int>(n);
 }
 
-/// T_neighbour_t: the context's pose, else a fallback, refined against the neighbour's image when
-/// configured (projective ICP, projective_alignment.hpp). Without any prediction (the first
-/// frames) the k-d tree ICP starts from motions along the driving axis too, as far as a car
-/// drives in a frame at highway speed, and keeps the start that matches most points: from "no
-/// motion", ICP does not converge beyond about a metre, and projective pairing even less.
-SE3 neighbourPose(const NeighbourImage& neighbour, const std::vector<Eigen::Vector3f>& source, const PointCloud& scan_t,
-                  std::optional<AlignmentTarget>& target, const std::optional<SE3>& given_T_t_n,
-                  const std::optional<SE3>& fallback_T_t_n, const LidarMotionSegmenterConfig& config) {
-  using Refine = LidarMotionSegmenterConfig::Refine;
-  const std::optional<SE3> start = given_T_t_n ? given_T_t_n : fallback_T_t_n;
-  const SE3 initial = start.value_or(SE3());
-  if (config.refine_poses == Refine::kNever || (config.refine_poses == Refine::kAuto && given_T_t_n))
-    return initial.inverse();
-  if (start) {
-    const ScanAlignment a = alignToImage(source, neighbour, start->inverse(), config.alignment);
-    return a.ok ? a.T_target_source : start->inverse();
-  }
-  std::vector<SE3> starts{initial};
-  for (double x : {-3.0, -1.5, 1.5, 3.0}) starts.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, 0));
-  std::optional<ScanAlignment> best;
-  if (!target) target.emplace(scan_t, config.alignment);  // scan t's planes serve both neighbours
-  for (const SE3& s : starts) {
-    const ScanAlignment a = target->align(neighbour.scan(), s);
-    if (a.ok && (!best || a.matches > best->matches)) best = a;
-  }
-  return (best ? best->T_target_source : initial).inverse();
-}
-
 bool parseBool(const std::string& key, const std::string& value) {
   if (value != "true" && value != "false")
     throw Error("lidar-motion segmenter option '" + key + "': expected true or false, got '" + value + "'");
@@ -89,6 +61,33 @@ std::vector<int> parseOffsets(const std::string& key, const std::string& value) 
 }
 
 }  // namespace
+
+// Without any prediction (the first frames) the k-d tree ICP starts from motions along the
+// driving axis too, as far as a car drives in a frame at highway speed, and keeps the start that
+// matches most points: from "no motion", ICP does not converge beyond about a metre, and
+// projective pairing even less.
+SE3 neighbourPose(const NeighbourImage& neighbour, const std::vector<Eigen::Vector3f>& source, const PointCloud& scan_t,
+                  std::optional<AlignmentTarget>& target, const std::optional<SE3>& given_T_t_n,
+                  const std::optional<SE3>& fallback_T_t_n, const LidarMotionSegmenterConfig& config) {
+  using Refine = LidarMotionSegmenterConfig::Refine;
+  const std::optional<SE3> start = given_T_t_n ? given_T_t_n : fallback_T_t_n;
+  const SE3 initial = start.value_or(SE3());
+  if (config.refine_poses == Refine::kNever || (config.refine_poses == Refine::kAuto && given_T_t_n))
+    return initial.inverse();
+  if (start) {
+    const ScanAlignment a = alignToImage(source, neighbour, start->inverse(), config.alignment);
+    return a.ok ? a.T_target_source : start->inverse();
+  }
+  std::vector<SE3> starts{initial};
+  for (double x : {-3.0, -1.5, 1.5, 3.0}) starts.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, 0));
+  std::optional<ScanAlignment> best;
+  if (!target) target.emplace(scan_t, config.alignment);  // scan t's planes serve both neighbours
+  for (const SE3& s : starts) {
+    const ScanAlignment a = target->align(neighbour.scan(), s);
+    if (a.ok && (!best || a.matches > best->matches)) best = a;
+  }
+  return (best ? best->T_target_source : initial).inverse();
+}
 
 ScanMotionConfig LidarMotionSegmenterConfig::onlineMotionConfig() {
   ScanMotionConfig c;

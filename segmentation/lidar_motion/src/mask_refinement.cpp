@@ -93,6 +93,7 @@ cv::Rect padded(const cv::Rect& box, const MaskRefinementConfig& config) {
 struct ScanObjects {
   std::vector<ProjectedReturn> returns;
   std::vector<int> owner_of;  // per return: a cluster index, kGround or kOther
+  std::vector<std::vector<uint32_t>> clusters;  // point indices
   std::vector<ClusterShape> shapes;
   cv::Mat owner;              // CV_32SC1 (ownerImage)
 };
@@ -108,12 +109,11 @@ ScanObjects scanObjects(const cv::Mat& ids, const PointCloud& scan, const KittiC
     if (!ground[i] && scan.xyz[i].allFinite() && scan.xyz[i].squaredNorm() <= max_range2) candidates.push_back(i);
   for (const ProjectedReturn& p : s.returns)
     if (ids.at<uint16_t>(p.pixel) != 0 && !ground[p.point]) seeds.push_back(p.point);
-  const std::vector<std::vector<uint32_t>> clusters =
-      slam::VoxelClusterer(scan.xyz, candidates, config.cluster_tolerance).clustersOf(seeds);
+  s.clusters = slam::VoxelClusterer(scan.xyz, candidates, config.cluster_tolerance).clustersOf(seeds);
   std::vector<int> cluster_of_point(scan.size(), kOther);
-  for (size_t c = 0; c < clusters.size(); ++c)
-    for (uint32_t i : clusters[c]) cluster_of_point[i] = static_cast<int>(c);
-  s.shapes = clusterShapes(clusters, scan, config);
+  for (size_t c = 0; c < s.clusters.size(); ++c)
+    for (uint32_t i : s.clusters[c]) cluster_of_point[i] = static_cast<int>(c);
+  s.shapes = clusterShapes(s.clusters, scan, config);
   // A car's lowest 0.25 m (wheels) is ground to the classification and stays out of its mask:
   // letting the ground under an object's footprint join it (0.5 m cells) took more road beside
   // the cars than wheels on kitti-mini (point precision 01 36.4 -> 35.3 %, 08 67.9 -> 60.8 %).
@@ -199,10 +199,12 @@ cv::Mat cutToObject(const cv::Mat& ids, uint16_t id, cv::Rect& roi, const Holdin
 }  // namespace
 
 InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& scan, const KittiCalibration& calib,
-                                  const MaskRefinementConfig& config, MaskRefinementCounts* counts) {
+                                  const MaskRefinementConfig& config, MaskRefinementCounts* counts, MaskObjects* objects) {
   MaskRefinementCounts local;
   MaskRefinementCounts& n = counts ? *counts : local;
   n = {};
+  if (objects) objects->clear();
+  std::map<uint16_t, int> object_of;  // cut instances' clusters
   InstanceMasks out;
   out.moving_points = masks.moving_points;
   if (masks.ids.empty()) return out;
@@ -210,8 +212,8 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   if (config.camera < 0 || config.camera > 3) throw Error("refineMasksWithScan: camera must be 0-3 (KITTI P0-P3)");
   out.ids = cv::Mat::zeros(masks.ids.size(), CV_16UC1);
   if (masks.scores.empty()) return out;
-  const ScanObjects objects = scanObjects(masks.ids, scan, calib, config);
-  const std::map<uint16_t, Holding> held = holdings(masks.ids, objects);
+  const ScanObjects objects_of_scan = scanObjects(masks.ids, scan, calib, config);
+  const std::map<uint16_t, Holding> held = holdings(masks.ids, objects_of_scan);
   const Holding no_returns;  // a mask that no return falls in
   const std::map<uint16_t, cv::Rect> boxes = idBoxes(masks.ids);
 
@@ -227,13 +229,14 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
     const auto holding = held.find(id);
     const Holding& h = holding != held.end() ? holding->second : no_returns;
     size_t on_objects = 0;
-    const int object = objectOf(h, objects.shapes, on_objects);
+    const int object = objectOf(h, objects_of_scan.shapes, on_objects);
     cv::Mat keep;
     if (on_objects >= config.min_support_points) {
       bool grown = false;
-      keep = cutToObject(masks.ids, id, roi, h, object, objects, config, grown);
+      keep = cutToObject(masks.ids, id, roi, h, object, objects_of_scan, config, grown);
       ++n.cut;
       n.grown += grown ? 1 : 0;
+      object_of[id] = object;
     } else if (h.total >= config.min_points_to_judge && on_objects < config.min_object_share * h.total) {
       ++n.dropped;
       continue;
@@ -247,6 +250,9 @@ InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& 
   // An instance left without pixels (cut to nothing, or covered by higher scores) is gone.
   const std::map<uint16_t, cv::Rect> kept = idBoxes(out.ids);
   for (auto it = out.scores.begin(); it != out.scores.end();) it = kept.count(it->first) ? std::next(it) : out.scores.erase(it);
+  if (objects)
+    for (const auto& [id, object] : object_of)
+      if (out.scores.count(id)) (*objects)[id] = objects_of_scan.clusters[object];
   return out;
 }
 

@@ -24,7 +24,8 @@ bool sameImage(const cv::Mat& a, const cv::Mat& b) {
 std::string defaultModelPath() { return RIW_RIWNET_DEFAULT_MODEL; }
 
 RiWNetSegmenterConfig riwnetConfigFromOptions(const SegmenterOptions& o) {
-  detail::rejectUnknownOptions(o, {"model", "score_threshold", "mask_threshold", "threads", "lidar_refine"}, "riwnet");
+  detail::rejectUnknownOptions(o, {"model", "score_threshold", "mask_threshold", "threads", "lidar_refine", "static_check"},
+                               "riwnet");
   RiWNetSegmenterConfig c;
   if (o.count("model")) c.model = o.at("model");
   c.score_threshold = detail::optionNumber(o, "score_threshold", c.score_threshold);
@@ -35,6 +36,9 @@ RiWNetSegmenterConfig riwnetConfigFromOptions(const SegmenterOptions& o) {
   const double refine = detail::optionNumber(o, "lidar_refine", c.lidar_refine ? 1 : 0);
   if (refine != 0 && refine != 1) throw Error("riwnet segmenter: lidar_refine must be 0 or 1");
   c.lidar_refine = refine == 1;
+  const double check = detail::optionNumber(o, "static_check", c.static_check ? 1 : 0);
+  if (check != 0 && check != 1) throw Error("riwnet segmenter: static_check must be 0 or 1");
+  c.static_check = check == 1;
   if (c.threads < 0) throw Error("riwnet segmenter: threads must be >= 0");
   return c;
 }
@@ -58,6 +62,12 @@ RiWNetSegmenter::RiWNetSegmenter(const RiWNetSegmenterConfig& config) : config_(
   configureRuntime(config.threads);
 }
 
+SegmenterNeeds RiWNetSegmenter::needs() const {
+  SegmenterNeeds n;
+  n.neighbour_scans = config_.lidar_refine && config_.static_check;
+  return n;
+}
+
 InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& image_t1, const SegmentationContext& ctx) {
   if (image_t.empty()) throw Error("riwnet segmenter: empty image");
   const cv::Mat& next = image_t1.empty() ? image_t : image_t1;
@@ -73,8 +83,13 @@ InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& im
   InstanceMasks masks = toInstanceMasks(p, config_.score_threshold);
   if (!config_.lidar_refine || !ctx.scan || !ctx.calib) return masks;
   lidar_motion::MaskRefinementCounts counts;
-  masks = lidar_motion::refineMasksWithScan(masks, *ctx.scan, *ctx.calib, {}, &counts);
+  lidar_motion::MaskObjects objects;
+  masks = lidar_motion::refineMasksWithScan(masks, *ctx.scan, *ctx.calib, {}, &counts, &objects);
   refinement_ += counts;
+  if (!config_.static_check || objects.empty()) return masks;
+  lidar_motion::StaticCheckCounts checked;
+  masks = lidar_motion::dropStaticMasks(masks, objects, *ctx.scan, neighbours_.of(ctx), {}, &checked);
+  static_check_ += checked;
   return masks;
 }
 

@@ -47,6 +47,12 @@ struct ClusterShiftConfig {
 double shiftObservability(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const Eigen::Vector2f& direction,
                           size_t max_points = 300);
 
+/// The mean of n n^T over the cluster's (strided) points' horizontal normal parts: u^T M u is
+/// shiftObservability along u, its smallest eigenvalue the observability of the worst direction
+/// (0 for a lone wall, 0.5 for a box seen at a corner). Zero for fewer than 10 points.
+Eigen::Matrix2d horizontalNormalMoments(const PointCloud& scan_t, const std::vector<uint32_t>& cluster,
+                                        size_t max_points = 300);
+
 /// A neighbour scan's points in ground-plane cells, to crop the points around a cluster fast.
 class ColumnIndex {
  public:

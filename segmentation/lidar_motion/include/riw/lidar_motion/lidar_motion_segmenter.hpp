@@ -103,6 +103,14 @@ class LidarMotionSegmenter final : public MotionSegmenter {
   void retire(size_t t, ScanStore::Entry& self, const std::optional<SE3>& T_world_t, const ScanMotion& motion);
 };
 
+/// T_neighbour_t: the context's pose `given_T_t_n`, else `fallback_T_t_n`, refined against the
+/// neighbour's image as config.refine_poses says (projective ICP from `source`, scan t's
+/// usablePoints); without either, a k-d tree ICP of the neighbour to `target` (scan t's, built on
+/// first use) from several starts along the driving axis.
+SE3 neighbourPose(const NeighbourImage& neighbour, const std::vector<Eigen::Vector3f>& source, const PointCloud& scan_t,
+                  std::optional<AlignmentTarget>& target, const std::optional<SE3>& given_T_t_n,
+                  const std::optional<SE3>& fallback_T_t_n, const LidarMotionSegmenterConfig& config);
+
 /// Instance masks of `size` from moving clusters: each cluster's points projected into image_2,
 /// drawn as discs and closed; ids 1..n in cluster order, nearer clusters drawn over farther ones.
 /// A cluster with fewer than min_mask_points projected points gets no mask (its score is absent).

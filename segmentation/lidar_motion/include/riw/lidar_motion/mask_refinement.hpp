@@ -13,6 +13,9 @@
 #include <riw/slam/dynamic/ground.hpp>
 
 #include <cstddef>
+#include <cstdint>
+#include <map>
+#include <vector>
 
 namespace riw::lidar_motion {
 
@@ -56,10 +59,15 @@ struct MaskRefinementCounts {
   }
 };
 
+/// The scan points of the object each cut instance kept (its cluster), by instance id.
+using MaskObjects = std::map<uint16_t, std::vector<uint32_t>>;
+
 /// `masks` (CV_16UC1 ids of the camera's image) refined with `scan` (velodyne frame); ids and
 /// scores are kept, a dropped instance loses its score. Instances overlap nowhere in the
 /// result: where two grow over one pixel, the higher score keeps it. moving_points are copied.
+/// `objects`, when given, receives the cluster of every cut instance that kept pixels.
 InstanceMasks refineMasksWithScan(const InstanceMasks& masks, const PointCloud& scan, const KittiCalibration& calib,
-                                  const MaskRefinementConfig& config = {}, MaskRefinementCounts* counts = nullptr);
+                                  const MaskRefinementConfig& config = {}, MaskRefinementCounts* counts = nullptr,
+                                  MaskObjects* objects = nullptr);
 
 }  // namespace riw::lidar_motion
