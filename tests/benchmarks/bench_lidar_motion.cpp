@@ -11,7 +11,9 @@
 // ICP alone at several settings (BM_ScanAlignment/source voxel cm/target voxel cm/iterations,
 // the first frame's case); one projective ICP with its range image
 // (BM_ProjectiveAlignment/iterations); masks cut to the scan's clusters, as the riwnet
-// segmenter does (BM_MaskRefinement: frame 4's labelled moving cars drawn as blobs 15 px larger).
+// segmenter does (BM_MaskRefinement: frame 4's labelled moving cars drawn as blobs 15 px larger);
+// the riwnet segmenter's static_check on those cut masks, neighbour poses by ICP from the ground
+// truth's included (BM_StaticCheck).
 // Goal (issue 13): <= 25 ms per keyframe. Run: ./build/tests/bench_lidar_motion (needs ../shared/data)
 #include <riw/datasets/kitti_io.hpp>
 #include <riw/datasets/kitti_sequence.hpp>
@@ -19,6 +21,7 @@
 #include <riw/lidar_motion/mask_refinement.hpp>
 #include <riw/lidar_motion/projective_alignment.hpp>
 #include <riw/lidar_motion/scan_motion.hpp>
+#include <riw/lidar_motion/static_check.hpp>
 #include <riw/segmentation/oracle_segmenter.hpp>
 
 #include <opencv2/imgproc.hpp>
@@ -258,5 +261,30 @@ void BM_MaskRefinement(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(f->scan.size());
 }
 BENCHMARK(BM_MaskRefinement)->Unit(benchmark::kMillisecond);
+
+void BM_StaticCheck(benchmark::State& state) {
+  const Frames* f = frames();
+  if (!f) {
+    state.SkipWithError("no ../shared/data");
+    return;
+  }
+  InstanceMasks blobs = masksFromLabels(f->scan, f->calib, f->image.size(), 2);
+  cv::dilate(blobs.ids, blobs.ids, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(31, 31)));
+  lidar_motion::MaskObjects objects;
+  const InstanceMasks cut = lidar_motion::refineMasksWithScan(blobs, f->scan, f->calib, {}, nullptr, &objects);
+  SegmentationContext ctx;
+  ctx.scan = &f->scan;
+  ctx.previous_scan = &f->previous;
+  ctx.next_scan = &f->next;
+  ctx.T_t_tm1 = f->T_prev_t.inverse();
+  ctx.T_t_t1 = f->T_next_t.inverse();
+  lidar_motion::ContextNeighbours neighbours;
+  lidar_motion::StaticCheckCounts counts;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(lidar_motion::dropStaticMasks(cut, objects, f->scan, neighbours.of(ctx), {}, &counts));
+  state.counters["judged"] = static_cast<double>(counts.judged);
+  state.counters["dropped"] = static_cast<double>(counts.dropped);
+}
+BENCHMARK(BM_StaticCheck)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

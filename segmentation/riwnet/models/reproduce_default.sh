@@ -56,12 +56,15 @@ fi
 
 if has kitti; then
   # The segmenter as the pipeline runs it (masks cut to the scan's clusters, lidar_refine=1), with
-  # overlays of the labelled points, and the network's masks alone (lidar_refine=0).
+  # overlays of the labelled points, the network's masks alone (lidar_refine=0), and the cut
+  # masks with the static check (static_check=1).
   for seq in 01 05 07 08; do
     "$CLI" segment-eval --model "$MODEL" --kitti "$KITTI/$seq" --overlay "$WORK/overlay_kitti_$seq" | tee "$WORK/eval_kitti_$seq.txt"
     "$CLI" segment-eval --model "$MODEL" --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_$seq.json"
     "$CLI" segment-eval --segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option lidar_refine=0 \
       --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_network_$seq.json"
+    "$CLI" segment-eval --segmenter riwnet --segmenter-option "model=$MODEL" --segmenter-option static_check=1 \
+      --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_static_check_$seq.json"
     "$CLI" segment --model "$MODEL" --sequence "$KITTI/$seq" --out "$WORK/segment_kitti_$seq"
   done
 fi
