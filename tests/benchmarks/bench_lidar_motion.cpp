@@ -246,14 +246,20 @@ BENCHMARK(BM_ProjectiveAlignment)->Arg(6)->Arg(10)->Arg(4)->Unit(benchmark::kMil
 
 }  // namespace
 
+/// Frame 4's labelled moving cars as masks 15 px larger, the blobs a network draws.
+InstanceMasks labelBlobs(const Frames& f) {
+  InstanceMasks blobs = masksFromLabels(f.scan, f.calib, f.image.size(), 2);
+  cv::dilate(blobs.ids, blobs.ids, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(31, 31)));
+  return blobs;
+}
+
 void BM_MaskRefinement(benchmark::State& state) {
   const Frames* f = frames();
   if (!f) {
     state.SkipWithError("no ../shared/data");
     return;
   }
-  InstanceMasks blobs = masksFromLabels(f->scan, f->calib, f->image.size(), 2);
-  cv::dilate(blobs.ids, blobs.ids, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(31, 31)));
+  const InstanceMasks blobs = labelBlobs(*f);
   lidar_motion::MaskRefinementCounts counts;
   for (auto _ : state) benchmark::DoNotOptimize(lidar_motion::refineMasksWithScan(blobs, f->scan, f->calib, {}, &counts));
   state.counters["instances"] = static_cast<double>(counts.instances);
@@ -268,8 +274,7 @@ void BM_StaticCheck(benchmark::State& state) {
     state.SkipWithError("no ../shared/data");
     return;
   }
-  InstanceMasks blobs = masksFromLabels(f->scan, f->calib, f->image.size(), 2);
-  cv::dilate(blobs.ids, blobs.ids, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(31, 31)));
+  const InstanceMasks blobs = labelBlobs(*f);
   lidar_motion::MaskObjects objects;
   const InstanceMasks cut = lidar_motion::refineMasksWithScan(blobs, f->scan, f->calib, {}, nullptr, &objects);
   SegmentationContext ctx;
@@ -281,7 +286,7 @@ void BM_StaticCheck(benchmark::State& state) {
   lidar_motion::ContextNeighbours neighbours;
   lidar_motion::StaticCheckCounts counts;
   for (auto _ : state)
-    benchmark::DoNotOptimize(lidar_motion::dropStaticMasks(cut, objects, f->scan, neighbours.of(ctx), {}, &counts));
+    benchmark::DoNotOptimize(lidar_motion::dropStaticMasks(cut, objects, f->scan, f->calib, neighbours.of(ctx), {}, &counts));
   state.counters["judged"] = static_cast<double>(counts.judged);
   state.counters["dropped"] = static_cast<double>(counts.dropped);
 }

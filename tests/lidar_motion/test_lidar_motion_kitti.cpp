@@ -180,6 +180,8 @@ TEST(LidarMotionKitti, InThePipelineItRemovesMovingPointsTheCameraDoesNotSee) {
 /// ContextNeighbours estimates (no ground truth: 08 has none).
 struct StillCars {
   size_t cars = 0, still = 0;
+  size_t seen_moving = 0;  // of the cars, seen through by t-1 or t+1 (seenMoving)
+  size_t fences = 0, fences_seen_moving = 0;  // frames with 100+ fence points (class 51), and seen moving
 };
 
 StillCars stillCars(const std::string& name, uint32_t label) {
@@ -203,23 +205,38 @@ StillCars stillCars(const std::string& name, uint32_t label) {
       if (points.size() < 100) continue;
       ++s.cars;
       s.still += standsStill(scans[i], points, neighbours, StaticCheckConfig{});
+      s.seen_moving += seenMoving(scans[i], points, neighbours, StaticCheckConfig{});
     }
+    std::vector<uint32_t> fence;
+    for (uint32_t p = 0; p < scans[i].size(); ++p)
+      if ((scans[i].label[p] & 0xFFFF) == 51 && scans[i].xyz[p].norm() < 40.f) fence.push_back(p);
+    if (fence.size() < 100) continue;
+    ++s.fences;
+    s.fences_seen_moving += seenMoving(scans[i], fence, neighbours, StaticCheckConfig{});
   }
-  std::printf("kitti-mini %s: %zu of %zu cars (class %u) stand still\n", name.c_str(), s.still, s.cars, label);
+  std::printf("kitti-mini %s: %zu of %zu cars (class %u) stand still, %zu seen moving; fences seen moving in %zu of %zu frames\n",
+              name.c_str(), s.still, s.cars, label, s.seen_moving, s.fences_seen_moving, s.fences);
   return s;
 }
 
-TEST(LidarMotionKitti, ParkedCarsStandStillMovingOnesDoNot) {
+TEST(LidarMotionKitti, ParkedCarsStandStillFencesAreNotSeenThroughMovingCarsAre) {
   RIW_REQUIRE_DATA("kitti-mini/sequences/01", "kitti-mini/sequences/05", "kitti-mini/sequences/08");
   constexpr uint32_t kCar = 10, kMovingCar = 252;
   const StillCars parked05 = stillCars("05", kCar), moving01 = stillCars("01", kMovingCar);
   const StillCars waiting08 = stillCars("08", kMovingCar);
   // Measured (printed): 05 13 of 13 parked cars stand still, 01 0 of 8 moving cars, 08 14 of
-  // its 24 labelled-moving car instances.
+  // its 24 labelled-moving car instances. Seen through (the test for structures larger than a
+  // car): 0 of 05's parked cars, 8 of 8 of 01's moving ones; fences in 0 of 8 frames of each.
   ASSERT_GT(parked05.cars, 10u);
   EXPECT_GE(parked05.still * 5, parked05.cars * 4);
+  EXPECT_LE(parked05.seen_moving, 1u);
   ASSERT_GT(moving01.cars, 5u);
   EXPECT_EQ(moving01.still, 0u);
+  EXPECT_GE(moving01.seen_moving * 5, moving01.cars * 4);
+  for (const StillCars* s : {&parked05, &moving01, &waiting08}) {
+    EXPECT_GE(s->fences, 4u);
+    EXPECT_EQ(s->fences_seen_moving, 0u);
+  }
   // 08's labelled-moving cars beside the road wait at the junction in these frames: they stand
   // still, which is why the riwnet segmenter's static_check is off by default.
   EXPECT_GE(waiting08.still, waiting08.cars / 2);

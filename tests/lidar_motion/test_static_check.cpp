@@ -1,14 +1,18 @@
 // The static check on constructed scenes (the map-cleaning tests' box caster): a parked car the
 // ego car passes stands still against t-1 and t+1, a car moving at 0.3 m per frame or more does
 // not, a lone wall proves nothing (a shift along it is not observable), and masks of objects
-// that stand still are dropped; the neighbours' poses are found without any prediction.
+// that stand still are dropped; a mask on a structure larger than a car stays only where the
+// neighbours see through it; the neighbours' poses are found without any prediction.
 #include <riw/lidar_motion/static_check.hpp>
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <deque>
 #include <functional>
 
+#include "forward_camera.hpp"
 #include "slam/box_scene.hpp"
 
 namespace riw::lidar_motion {
@@ -88,16 +92,61 @@ TEST(StaticCheck, DropsTheMasksOfObjectsThatStandStill) {
   masks.scores = {{1, 0.9f}, {2, 0.8f}};
   const MaskObjects objects = {{1, pointsOnBox(f.t, carAt(8.f, 3.f))}, {2, pointsOnBox(f.t, carAt(8.f, -5.f))}};
   StaticCheckCounts counts;
-  const InstanceMasks out = dropStaticMasks(masks, objects, f.t, f.neighbours, {}, &counts);
+  const KittiCalibration calib = test::forwardCamera(300, 20, 10);
+  const InstanceMasks out = dropStaticMasks(masks, objects, f.t, calib, f.neighbours, {}, &counts);
   EXPECT_EQ(counts.judged, 2u);
+  EXPECT_EQ(counts.structures, 0u);
   EXPECT_EQ(counts.dropped, 1u);
   EXPECT_EQ(out.scores, (std::map<uint16_t, float>{{2, 0.8f}}));
   EXPECT_EQ(cv::countNonZero(out.ids == 1), 0);
   EXPECT_EQ(cv::countNonZero(out.ids == 2), 100);
   // Without neighbours nothing is judged.
-  const InstanceMasks unjudged = dropStaticMasks(masks, objects, f.t, {}, {}, &counts);
+  const InstanceMasks unjudged = dropStaticMasks(masks, objects, f.t, calib, {}, {}, &counts);
   EXPECT_EQ(counts.judged, 0u);
   EXPECT_EQ(unjudged.scores, masks.scores);
+}
+
+/// Instance `id` drawn on the pixels of `points` (3 x 3 px each) in a 640 x 240 image.
+void drawMask(cv::Mat& ids, const PointCloud& scan, const std::vector<uint32_t>& points, const KittiCalibration& calib,
+              uint16_t id) {
+  for (uint32_t i : points)
+    if (const auto px = calib.projectVelodyne(2, scan.xyz[i].cast<double>()))
+      cv::rectangle(ids, cv::Rect(static_cast<int>(px->x()) - 1, static_cast<int>(px->y()) - 1, 3, 3), cv::Scalar(id), cv::FILLED);
+}
+
+TEST(StaticCheck, AMaskOnAStructureLargerThanACarStaysOnlyWhereTheNeighboursSeeThroughIt) {
+  // A wall along the road from behind the ego car to 14 m ahead, and a car against it (one
+  // cluster, 20 m long) overtaking at 1.6 m per frame; the ego car drives at 1 m per frame.
+  const Box wall{{-6.f, 3.f, 0.f}, {14.f, 3.1f, 1.5f}};
+  const auto car = [](int dt) { return Box{{8.f + 1.6f * dt, 1.0f, 0.f}, {12.f + 1.6f * dt, 2.9f, 1.5f}}; };
+  const Frames f = frames(1.f, [&](int dt) { return std::vector<Box>{wall, car(dt)}; });
+  const KittiCalibration calib = test::forwardCamera(300, 320, 120);
+  const std::vector<uint32_t> on_car = pointsOnBox(f.t, car(0));
+  std::vector<uint32_t> on_wall;
+  for (uint32_t i : pointsOnBox(f.t, wall))
+    if (f.t.xyz[i].x() < 7.f) on_wall.push_back(i);  // the wall's stretch before the car
+  ASSERT_GT(on_car.size(), 100u);
+  ASSERT_GT(on_wall.size(), 100u);
+  std::vector<uint32_t> cluster = on_car;
+  cluster.insert(cluster.end(), on_wall.begin(), on_wall.end());
+  const StaticCheckConfig config;
+  ASSERT_TRUE(largerThanACar(f.t, cluster, config));
+  EXPECT_FALSE(largerThanACar(f.t, on_car, config));
+  EXPECT_TRUE(seenMoving(f.t, on_car, f.neighbours, config));
+  EXPECT_FALSE(seenMoving(f.t, on_wall, f.neighbours, config));
+  // Mask 1 on the car's pixels, mask 2 on the wall's, both cut to the one cluster.
+  InstanceMasks masks;
+  masks.ids = cv::Mat::zeros(240, 640, CV_16UC1);
+  drawMask(masks.ids, f.t, on_car, calib, 1);
+  drawMask(masks.ids, f.t, on_wall, calib, 2);
+  masks.scores = {{1, 0.9f}, {2, 0.8f}};
+  StaticCheckCounts counts;
+  const InstanceMasks out = dropStaticMasks(masks, {{1, cluster}, {2, cluster}}, f.t, calib, f.neighbours, config, &counts);
+  EXPECT_EQ(counts.judged, 2u);
+  EXPECT_EQ(counts.structures, 2u);
+  EXPECT_EQ(counts.dropped, 1u);
+  EXPECT_EQ(out.scores, (std::map<uint16_t, float>{{1, 0.9f}}));
+  EXPECT_EQ(cv::countNonZero(out.ids == 2), 0);
 }
 
 TEST(StaticCheck, ContextNeighboursFindTheirPosesWithoutAPrediction) {
@@ -117,6 +166,7 @@ TEST(StaticCheck, ContextNeighboursFindTheirPosesWithoutAPrediction) {
   EXPECT_NEAR(n[1].T_other_t.translation().x(), 1.2, 0.03);
   EXPECT_LT(n[0].T_other_t.translation().tail<2>().norm(), 0.03);
   ASSERT_NE(n[0].index, nullptr);
+  ASSERT_NE(n[0].nearest, nullptr);
   EXPECT_EQ(&n[0].index->get(), &n[0].index->get());  // built once
   // A context with no neighbour scan gives none.
   SegmentationContext alone;

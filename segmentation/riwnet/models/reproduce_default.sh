@@ -80,10 +80,14 @@ if has jam; then
 fi
 
 if has union; then
-  # The model with the LiDAR motion segmenter (issue 13): real frames and the jam.
+  # The model with the LiDAR motion segmenter (issue 13): real frames (also with riwnet's static
+  # check, the configuration that meets the kitti-mini goals) and the jam.
   for seq in 01 05 07 08; do
     "$CLI" segment-eval --segmenter union --segmenter-option members=riwnet,lidar-motion \
       --segmenter-option "riwnet.model=$MODEL" --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_union_$seq.json"
+    "$CLI" segment-eval --segmenter union --segmenter-option members=riwnet,lidar-motion \
+      --segmenter-option "riwnet.model=$MODEL" --segmenter-option riwnet.static_check=1 \
+      --kitti "$KITTI/$seq" --json > "$WORK/eval_kitti_union_static_check_$seq.json"
   done
   "$CLI" compare --sequence "$KITTI/01" --segmenters none,riwnet,lidar-motion,union,oracle \
     --segmenter-option "riwnet:model=$MODEL" --segmenter-option union:members=riwnet,lidar-motion \

@@ -88,7 +88,7 @@ InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& im
   refinement_ += counts;
   if (!config_.static_check || objects.empty()) return masks;
   lidar_motion::StaticCheckCounts checked;
-  masks = lidar_motion::dropStaticMasks(masks, objects, *ctx.scan, neighbours_.of(ctx), {}, &checked);
+  masks = lidar_motion::dropStaticMasks(masks, objects, *ctx.scan, *ctx.calib, neighbours_.of(ctx), {}, &checked);
   static_check_ += checked;
   return masks;
 }

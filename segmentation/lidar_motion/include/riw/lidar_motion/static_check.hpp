@@ -7,6 +7,10 @@
 // place against both t-1 and t+1; a moving one fits shifted, or not at all. Only positive
 // evidence drops a mask: a cluster too small, or one whose surfaces do not pin a shift down in
 // every horizontal direction (a car's flank alone slides along itself), keeps it.
+// A mask cut to a structure larger than a car (a guardrail, a hedge, a car merged with either:
+// kitti-mini 01's masks under the cars behind the guardrail) has no rigid car to register; it is
+// kept only when the neighbours see through enough of its points there (the see-through test of
+// scan_motion.hpp on the cluster's points inside the mask): a car that drove on, not the rail.
 #include <riw/lidar_motion/cluster_shift.hpp>
 #include <riw/lidar_motion/lidar_motion_segmenter.hpp>
 #include <riw/lidar_motion/mask_refinement.hpp>
@@ -26,6 +30,14 @@ struct StaticCheckConfig {
   // 10 Hz); the poses' error after ICP is a few cm.
   double max_speed = 0.08;
   double min_observability = 0.08;  // smallest eigenvalue of horizontalNormalMoments
+  // Larger than a car (footprint diagonal or height, m): judged by the see-through test instead.
+  double max_object_extent = 7.5, max_object_height = 3.5;
+  ScanMotionConfig see_through = LidarMotionSegmenterConfig::onlineMotionConfig();
+  // A large structure's mask stays when at least this many of its points in the mask are seen
+  // through by a neighbour, and this share of those with evidence (scan_motion.hpp's values).
+  size_t min_seen_through = 10;
+  double min_seen_through_share = 0.3;
+  int camera = 2;  // KITTI camera of the masks
 };
 
 /// Whether `cluster` (indices into scan_t) stands still against `neighbours` (at least
@@ -34,23 +46,34 @@ struct StaticCheckConfig {
 bool standsStill(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const std::vector<NeighbourScan>& neighbours,
                  const StaticCheckConfig& config);
 
+/// Whether the neighbours see through `points` (indices into scan_t) of a structure larger
+/// than a car: at least min_seen_through of them, and min_seen_through_share of those with
+/// evidence (a point counts as seen through when one neighbour sees through it).
+bool seenMoving(const PointCloud& scan_t, const std::vector<uint32_t>& points, const std::vector<NeighbourScan>& neighbours,
+                const StaticCheckConfig& config);
+
+/// Whether a cluster is larger than a car (footprint diagonal or height).
+bool largerThanACar(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const StaticCheckConfig& config);
+
 struct StaticCheckCounts {
   size_t judged = 0;   // masks with a cluster large enough, against enough neighbours
-  size_t dropped = 0;  // of them, standing still
+  size_t dropped = 0;  // of them, standing still (cars) or not seen through (larger structures)
+  size_t structures = 0;  // of the judged, larger than a car
 
   StaticCheckCounts& operator+=(const StaticCheckCounts& o) {
-    judged += o.judged, dropped += o.dropped;
+    judged += o.judged, dropped += o.dropped, structures += o.structures;
     return *this;
   }
 };
 
-/// `masks` without the instances whose object (refineMasksWithScan's `objects`) stands still.
+/// `masks` without the instances whose object (refineMasksWithScan's `objects`) stands still,
+/// or, larger than a car, is not seen moving in the mask (its points projected with `calib`).
 InstanceMasks dropStaticMasks(const InstanceMasks& masks, const MaskObjects& objects, const PointCloud& scan_t,
-                              const std::vector<NeighbourScan>& neighbours, const StaticCheckConfig& config = {},
-                              StaticCheckCounts* counts = nullptr);
+                              const KittiCalibration& calib, const std::vector<NeighbourScan>& neighbours,
+                              const StaticCheckConfig& config = {}, StaticCheckCounts* counts = nullptr);
 
-/// The neighbour scans of a segmentation context (t-1 and t+1) with their poses refined by ICP
-/// as the lidar-motion segmenter refines them: from the context's pose, else from the last
+/// The neighbour scans of a segmentation context (t-1 and t+1), with their min-filtered range
+/// images for the see-through test, their poses refined by ICP as the lidar-motion segmenter refines them: from the context's pose, else from the last
 /// motion this object estimated, else by a search. One object serves one sequence.
 class ContextNeighbours {
  public:

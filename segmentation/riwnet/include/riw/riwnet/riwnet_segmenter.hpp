@@ -8,7 +8,8 @@
 //          lidar_refine=1|0: with the keyframe's scan and calibration in the context, each mask
 //          is cut to the LiDAR cluster it covers (lidar_motion/mask_refinement.hpp),
 //          static_check=0|1: and with the neighbour scans too (the segmenter asks for them), a
-//          cut mask whose cluster stands still against them is dropped (static_check.hpp).
+//          cut mask whose car-sized cluster stands still against them, or whose larger cluster
+//          they do not see through, is dropped (static_check.hpp).
 #include <riw/lidar_motion/mask_refinement.hpp>
 #include <riw/lidar_motion/static_check.hpp>
 #include <riw/riwnet/riwnet.hpp>
