@@ -34,10 +34,10 @@ struct Frames {
   std::vector<NeighbourScan> neighbours;
 };
 
-Frames frames(float ego_speed, const std::function<std::vector<Box>(int)>& boxes) {
+Frames frames(float ego_speed, const std::function<std::vector<Box>(int)>& boxes, const std::vector<int>& dts = {-1, 1}) {
   Frames f;
   f.t = castScan(0.f, boxes(0));
-  for (int dt : {-1, 1}) {
+  for (int dt : dts) {
     const float x = ego_speed * static_cast<float>(dt);
     const PointCloud& scan = f.scans.emplace_back(castScan(x, boxes(dt)));
     f.neighbours.push_back({&scan, poseAt(x).inverse() * poseAt(0.f), static_cast<double>(dt), nullptr,
@@ -58,10 +58,15 @@ TEST(StaticCheck, AParkedCarStandsStillAMovingOneDoesNot) {
     const Frames moving = frames(1.f, [&](int dt) { return std::vector<Box>{carAt(8.f + speed * dt, 3.f)}; });
     EXPECT_FALSE(standsStill(moving.t, pointsOnBox(moving.t, carAt(8.f, 3.f)), moving.neighbours, config)) << speed;
   }
-  // Creeping at 5 cm per frame is within max_speed (8 cm): the check's blind spot, as a car
-  // waiting at a junction is.
-  const Frames creeping = frames(1.f, [](int dt) { return std::vector<Box>{carAt(8.f + 0.05f * dt, 3.f)}; });
+  // Creeping at 5 cm per frame is within max_speed (8 cm) against t-1 and t+1, but 0.5 m off
+  // against t-10 (max_shift 0.15 m); a parked car stays put against every one.
+  const auto creeping_car = [](int dt) { return std::vector<Box>{carAt(8.f + 0.05f * dt, 3.f)}; };
+  const Frames creeping = frames(1.f, creeping_car);
   EXPECT_TRUE(standsStill(creeping.t, pointsOnBox(creeping.t, carAt(8.f, 3.f)), creeping.neighbours, config));
+  const Frames creeping_far = frames(1.f, creeping_car, {-1, 1, -3, -6, -10});
+  EXPECT_FALSE(standsStill(creeping_far.t, pointsOnBox(creeping_far.t, carAt(8.f, 3.f)), creeping_far.neighbours, config));
+  const Frames parked_far = frames(1.f, [](int) { return std::vector<Box>{carAt(8.f, 3.f)}; }, {-1, 1, -3, -6, -10});
+  EXPECT_TRUE(standsStill(parked_far.t, car, parked_far.neighbours, config));
   // One neighbour is not enough (min_fits 2), nor a cluster of fewer than 60 points.
   EXPECT_FALSE(standsStill(parked.t, car, {parked.neighbours[0]}, config));
   EXPECT_FALSE(standsStill(parked.t, std::vector<uint32_t>(car.begin(), car.begin() + 59), parked.neighbours, config));
@@ -172,6 +177,41 @@ TEST(StaticCheck, ContextNeighboursFindTheirPosesWithoutAPrediction) {
   SegmentationContext alone;
   alone.scan = &t;
   EXPECT_TRUE(source.of(alone).empty());
+}
+
+TEST(StaticCheck, ContextNeighboursKeepEarlierScansAsFarNeighbours) {
+  // Frames 0..12 of a street passed at 1 m per frame, with indices and world poses: frame 12's
+  // neighbours are t+1, t-1, then the kept frames 9, 6 and 2 (t - 3, t - 6, t - 10).
+  const std::vector<Box> street = slam::box_scene::street();
+  std::vector<PointCloud> scans;
+  for (int i = 0; i <= 13; ++i) scans.push_back(castScan(static_cast<float>(i), street));
+  ContextNeighbours source;
+  std::vector<NeighbourScan> last;
+  for (size_t i = 1; i <= 12; ++i) {
+    SegmentationContext ctx;
+    ctx.scan = &scans[i];
+    ctx.previous_scan = &scans[i - 1];
+    ctx.next_scan = &scans[i + 1];
+    ctx.frame = i;
+    ctx.T_world_t = poseAt(static_cast<float>(i));
+    last = source.of(ctx);
+  }
+  ASSERT_EQ(last.size(), 5u);
+  EXPECT_EQ(last[2].dt, -3.0);
+  EXPECT_EQ(last[3].dt, -6.0);
+  EXPECT_EQ(last[4].dt, -10.0);
+  EXPECT_EQ(last[4].scan->size(), scans[2].size());
+  EXPECT_NEAR(last[4].T_other_t.translation().x(), 10.0, 1e-9);  // frame 12 lies 10 m ahead of frame 2
+  EXPECT_EQ(last[4].nearest, nullptr);  // far ones serve the shift fits only
+  ASSERT_NE(last[4].index, nullptr);
+  // Frames out of order start over: no far neighbour.
+  SegmentationContext again;
+  again.scan = &scans[5];
+  again.previous_scan = &scans[4];
+  again.next_scan = &scans[6];
+  again.frame = 5;
+  again.T_world_t = poseAt(5.f);
+  EXPECT_EQ(source.of(again).size(), 2u);
 }
 
 }  // namespace

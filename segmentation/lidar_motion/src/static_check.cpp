@@ -4,7 +4,9 @@
 
 #include <riw/core/error.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 namespace riw::lidar_motion {
@@ -12,12 +14,19 @@ namespace riw::lidar_motion {
 bool standsStill(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const std::vector<NeighbourScan>& neighbours,
                  const StaticCheckConfig& config) {
   if (cluster.size() < config.min_cluster_points || neighbours.size() < config.min_fits) return false;
+  size_t fits = 0;
   for (const NeighbourScan& n : neighbours) {
     if (!n.scan || !n.index || n.dt == 0) return false;
     const ShiftFit fit =
         fitClusterShift(scan_t, cluster, *n.scan, n.index->get(), n.T_other_t, Eigen::Vector2f::Zero(), config.shift);
-    if (!fit.converged || fit.shift.norm() > config.max_speed * std::abs(n.dt)) return false;
+    if (!fit.converged) {
+      if (std::abs(n.dt) <= 1) return false;
+      continue;
+    }
+    if (fit.shift.norm() > std::min(config.max_speed * std::abs(n.dt), config.max_shift)) return false;
+    ++fits;
   }
+  if (fits < config.min_fits) return false;
   // A fit that stayed in place proves nothing along a direction no surface faces.
   const Eigen::Matrix2d moments = horizontalNormalMoments(scan_t, cluster, config.shift.max_cluster_points);
   return Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(moments, Eigen::EigenvaluesOnly).eigenvalues()(0) >=
@@ -28,6 +37,7 @@ bool seenMoving(const PointCloud& scan_t, const std::vector<uint32_t>& points, c
                 const StaticCheckConfig& config) {
   std::vector<uint8_t> seen(points.size(), 0), consistent(points.size(), 0);
   for (const NeighbourScan& n : neighbours) {
+    if (std::abs(n.dt) > 1) continue;  // the far ones serve the shift fits
     const std::vector<Evidence> e = seenThrough(scan_t, points, n, config.see_through);
     for (size_t k = 0; k < points.size(); ++k) {
       seen[k] |= e[k] == Evidence::kSeenThrough;
@@ -117,7 +127,31 @@ const std::vector<NeighbourScan>& ContextNeighbours::of(const SegmentationContex
     neighbours_.push_back({ctx.previous_scan, T_tm1_t, -1.0, &previous_.nearestRanges(config_.motion.min_filter_half_window),
                            &indices_.emplace_back(*ctx.previous_scan)});
   }
+  addFarNeighbours(ctx);
   return neighbours_;
+}
+
+void ContextNeighbours::addFarNeighbours(const SegmentationContext& ctx) {
+  if (!ctx.frame || !ctx.T_world_t) {
+    kept_.clear();
+    return;
+  }
+  const long t = static_cast<long>(*ctx.frame);
+  if (!kept_.empty() && static_cast<long>(kept_.back().frame) >= t) kept_.clear();  // another pass, or out of order
+  for (int offset : config_.far_offsets) {
+    Kept* best = nullptr;
+    long best_gap = config_.far_tolerance + 1;
+    for (Kept& k : kept_) {
+      const long gap = std::labs(t - offset - static_cast<long>(k.frame));
+      if (gap < best_gap) best = &k, best_gap = gap;
+    }
+    if (!best || (!neighbours_.empty() && neighbours_.back().scan == &best->scan)) continue;  // two offsets, one scan
+    neighbours_.push_back({&best->scan, best->T_world.inverse() * *ctx.T_world_t,
+                           static_cast<double>(static_cast<long>(best->frame) - t), nullptr, &best->index});
+  }
+  const int horizon = config_.far_offsets.empty() ? 0 : *std::max_element(config_.far_offsets.begin(), config_.far_offsets.end());
+  while (!kept_.empty() && static_cast<long>(kept_.front().frame) + horizon + config_.far_tolerance < t) kept_.pop_front();
+  kept_.emplace_back(*ctx.frame, *ctx.scan, *ctx.T_world_t);
 }
 
 }  // namespace riw::lidar_motion

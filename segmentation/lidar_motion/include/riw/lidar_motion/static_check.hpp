@@ -29,6 +29,9 @@ struct StaticCheckConfig {
   // m per frame: a fit within max_speed x |dt| of no shift stands still (0.8 m/s, 2.9 km/h, at
   // 10 Hz); the poses' error after ICP is a few cm.
   double max_speed = 0.08;
+  // m: and within this whatever |dt| is. A car creeping at 0.3 m/s moves 3 cm a frame, inside
+  // max_speed, but 0.3 m against the keyframe a second earlier (ContextNeighbours' far ones).
+  double max_shift = 0.15;
   double min_observability = 0.08;  // smallest eigenvalue of horizontalNormalMoments
   // Larger than a car (footprint diagonal or height, m): judged by the see-through test instead.
   double max_object_extent = 7.5, max_object_height = 3.5;
@@ -40,15 +43,18 @@ struct StaticCheckConfig {
   int camera = 2;  // KITTI camera of the masks
 };
 
-/// Whether `cluster` (indices into scan_t) stands still against `neighbours` (at least
-/// config.min_fits): every fit from no shift converges within max_speed x |dt|, and the
-/// cluster's surfaces pin a horizontal shift down in every direction.
+/// Whether `cluster` (indices into scan_t) stands still against `neighbours`: the fit from no
+/// shift against t-1 and t+1 converges, every converged fit lies within
+/// min(max_speed x |dt|, max_shift) (a far neighbour seen from elsewhere may not converge: it
+/// is no evidence), at least config.min_fits converge, and the cluster's surfaces pin a
+/// horizontal shift down in every direction.
 bool standsStill(const PointCloud& scan_t, const std::vector<uint32_t>& cluster, const std::vector<NeighbourScan>& neighbours,
                  const StaticCheckConfig& config);
 
-/// Whether the neighbours see through `points` (indices into scan_t) of a structure larger
-/// than a car: at least min_seen_through of them, and min_seen_through_share of those with
-/// evidence (a point counts as seen through when one neighbour sees through it).
+/// Whether the near neighbours (t-1 and t+1; their range image is built when not given) see
+/// through `points` (indices into scan_t) of a structure larger than a car: at least
+/// min_seen_through of them, and min_seen_through_share of those with evidence (a point counts
+/// as seen through when one neighbour sees through it).
 bool seenMoving(const PointCloud& scan_t, const std::vector<uint32_t>& points, const std::vector<NeighbourScan>& neighbours,
                 const StaticCheckConfig& config);
 
@@ -72,21 +78,37 @@ InstanceMasks dropStaticMasks(const InstanceMasks& masks, const MaskObjects& obj
                               const KittiCalibration& calib, const std::vector<NeighbourScan>& neighbours,
                               const StaticCheckConfig& config = {}, StaticCheckCounts* counts = nullptr);
 
-/// The neighbour scans of a segmentation context (t-1 and t+1), with their min-filtered range
-/// images for the see-through test, their poses refined by ICP as the lidar-motion segmenter refines them: from the context's pose, else from the last
-/// motion this object estimated, else by a search. One object serves one sequence.
+/// The neighbour scans of a segmentation context: t-1 and t+1 with their min-filtered range
+/// images (the see-through test) and their poses refined by ICP as the lidar-motion segmenter
+/// refines them (from the context's pose, else from the last motion this object estimated, else
+/// by a search); and, when the context brings frame indices and world poses, the earlier calls'
+/// scans nearest to t - 3, t - 6 and t - 10 (within 2 frames) at those world poses, as the
+/// lidar-motion segmenter's far neighbours. One object serves one sequence.
 class ContextNeighbours {
  public:
   ContextNeighbours();
-  /// The context's neighbours (dt -1 and +1), valid until the next call; empty without any.
+  /// The context's neighbours, valid until the next call; empty without t-1 and t+1.
   const std::vector<NeighbourScan>& of(const SegmentationContext& ctx);
 
  private:
+  struct Kept {
+    size_t frame;
+    PointCloud scan;
+    SE3 T_world;
+    LazyColumnIndex index{scan};
+    Kept(size_t f, const PointCloud& s, const SE3& T) : frame(f), scan(s), T_world(T) {}
+    Kept(const Kept&) = delete;  // index points at scan
+    Kept& operator=(const Kept&) = delete;
+  };
   LidarMotionSegmenterConfig config_;
   NeighbourImage previous_, next_;
   std::deque<LazyColumnIndex> indices_;
   std::optional<SE3> last_T_t_t1_;
+  std::deque<Kept> kept_;  // earlier calls' scans at their world poses, oldest first
   std::vector<NeighbourScan> neighbours_;
+
+  /// Adds the kept scans nearest to t - offset, then keeps scan t.
+  void addFarNeighbours(const SegmentationContext& ctx);
 };
 
 }  // namespace riw::lidar_motion
