@@ -1,8 +1,7 @@
+#include <riw/core/error.hpp>
 #include <riw/lidar_motion/static_check.hpp>
 
 #include <Eigen/Eigenvalues>
-
-#include <riw/core/error.hpp>
 
 #include <algorithm>
 #include <cmath>
