@@ -277,11 +277,8 @@ void BM_StaticCheck(benchmark::State& state) {
   const InstanceMasks blobs = labelBlobs(*f);
   lidar_motion::MaskObjects objects;
   const InstanceMasks cut = lidar_motion::refineMasksWithScan(blobs, f->scan, f->calib, {}, nullptr, &objects);
-  SegmentationContext ctx;
-  ctx.scan = &f->scan;
-  ctx.previous_scan = &f->previous;
-  ctx.next_scan = &f->next;
-  ctx.T_t_tm1 = f->T_prev_t.inverse();
+  SegmentationContext ctx = neighbourContext(*f);
+  ctx.T_t_tm1 = f->T_prev_t.inverse();  // the ground truth's, refined by ICP as the segmenter does
   ctx.T_t_t1 = f->T_next_t.inverse();
   lidar_motion::ContextNeighbours neighbours;
   lidar_motion::StaticCheckCounts counts;

@@ -86,9 +86,13 @@ InstanceMasks RiWNetSegmenter::segment(const cv::Mat& image_t, const cv::Mat& im
   lidar_motion::MaskObjects objects;
   masks = lidar_motion::refineMasksWithScan(masks, *ctx.scan, *ctx.calib, {}, &counts, &objects);
   refinement_ += counts;
-  if (!config_.static_check || objects.empty()) return masks;
+  if (!config_.static_check) return masks;
+  // Every keyframe's neighbours, masks or not: the call also keeps its scan as a later
+  // keyframe's far neighbour.
+  const std::vector<lidar_motion::NeighbourScan>& neighbours = neighbours_.of(ctx);
+  if (objects.empty()) return masks;
   lidar_motion::StaticCheckCounts checked;
-  masks = lidar_motion::dropStaticMasks(masks, objects, *ctx.scan, *ctx.calib, neighbours_.of(ctx), {}, &checked);
+  masks = lidar_motion::dropStaticMasks(masks, objects, *ctx.scan, *ctx.calib, neighbours, {}, &checked);
   static_check_ += checked;
   return masks;
 }
