@@ -36,6 +36,7 @@ struct TrainArgs {
   int threads = 0;
   bool quiet = false;
   bool export_only = false;
+  bool balance_subsets = false;
 };
 
 #ifdef RIW_HAVE_RIWNET
@@ -108,6 +109,7 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
       // --steps overrides the file's steps, on the first run as on this one: the command that
       // started a run with --steps resumes it unchanged.
       if (cli.count("--steps")) train.steps = trainer->trainConfig().steps;
+      if (a.balance_subsets) train.balance_subsets = true;
       if (net.toYaml() != trainer->model()->config().toYaml() || train.toYaml() != trainer->trainConfig().toYaml())
         throw Error(a.config + ": differs from the configuration of checkpoint " + a.resume +
                     (train.steps != trainer->trainConfig().steps
@@ -123,6 +125,8 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
       }
     }
     if (cli.count("--seed") && a.seed != trainer->seed()) throw Error(a.resume + ": was started with another --seed");
+    if (a.balance_subsets && !trainer->trainConfig().balance_subsets)
+      throw Error(a.resume + ": was started without --balance-subsets");
     if (!a.backbone_weights.empty()) throw Error("train: --backbone-weights only starts a run; it cannot join --resume");
     if (!a.init.empty()) throw Error("train: --init only starts a run; it cannot join --resume");
     if (a.export_only) {
@@ -138,6 +142,7 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
     if (a.config.empty()) throw Error("train: --config is required (or --resume)");
     auto [net, train] = readTrainingConfig(a.config);
     if (cli.count("--steps")) train.steps = a.steps;
+    if (a.balance_subsets) train.balance_subsets = true;
     trainer = std::make_unique<riwnet::Trainer>(net, train, std::move(data), a.seed);
     if (!a.init.empty() && !a.backbone_weights.empty()) throw Error("train: --init and --backbone-weights both give initial weights: pass one");
     if (!a.init.empty()) {
@@ -149,8 +154,9 @@ int runTrain(const TrainArgs& a, const CLI::App& cli) {
   }
   const TrainConfig& tc = trainer->trainConfig();
   riwnet::configureRuntime(static_cast<int>(cli.count("--threads") ? a.threads : tc.threads));
-  spdlog::info("train: {} pairs from {} folder(s), subset {}, {} steps of {} pairs, checkpoint {}", trainer->data().size(),
-            a.data.size(), a.subset, tc.steps, tc.batch, checkpoint);
+  spdlog::info("train: {} pairs from {} folder(s), subset {}{}, {} steps of {} pairs, checkpoint {}", trainer->data().size(),
+               a.data.size(), a.subset, tc.balance_subsets ? " (weather subsets drawn equally often)" : "", tc.steps, tc.batch,
+               checkpoint);
   InterruptGuard interrupt;
   TrainLog progress(trainer->step(), tc.steps, a.quiet);
   const bool finished = trainer->step() >= tc.steps ||
@@ -186,6 +192,8 @@ Command addTrainCommand(CLI::App& root) {
   cli->add_option("--seed", args->seed, "Seed of initial weights, sample order and augmentation")->capture_default_str();
   cli->add_option("--backbone-weights", args->backbone_weights, "torchvision ResNet state dict (Python torch.save) to start the backbone from");
   cli->add_option("--init", args->init, "Model file to start every weight from (fine-tuning with a new schedule; same architecture)");
+  cli->add_flag("--balance-subsets", args->balance_subsets,
+                "Draw clear, fog, rain and illumination pairs equally often (sets train.balance_subsets)");
   cli->add_option("--threads", args->threads, "LibTorch threads (0 = every core)")->capture_default_str();
   cli->add_flag("--quiet", args->quiet, "No progress lines");
   cli->add_flag("--export-only", args->export_only, "With --resume: write --out from the checkpoint's weights as they stand and stop (the run is not continued)");

@@ -200,6 +200,12 @@ const std::vector<std::string>& segmentationSubsets() {
   return kSubsets;
 }
 
+std::string subsetOfVariant(const std::string& variant) {
+  for (const std::string& v : subsetVariants("illumination"))
+    if (v == variant) return "illumination";
+  return variant;
+}
+
 size_t pairedFrame(size_t t, size_t n) {
   if (n < 2) return t;
   return t + 1 < n ? t + 1 : t - 1;

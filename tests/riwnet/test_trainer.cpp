@@ -203,6 +203,14 @@ TEST(TrainCli, TrainsResumesAndWritesALoadableModel) {
                         ".ckpt --out " + out);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT((r.out + r.err), HasSubstr("differs from the configuration of checkpoint " + out + ".ckpt (steps"));
+  // --balance-subsets is part of the schedule: it cannot join a run started without it.
+  r = riw::test::runCli("train --data " + dir.path() + " --resume " + out + ".ckpt --out " + out + " --balance-subsets");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT((r.out + r.err), HasSubstr(out + ".ckpt: was started without --balance-subsets"));
+  r = riw::test::runCli("train --data " + dir.path() + " --config " + dir.file("tiny.yaml") + " --out " + dir.file("b.pt") +
+                        " --steps 1 --balance-subsets");
+  ASSERT_EQ(r.exit_code, 0) << (r.out + r.err);
+  EXPECT_THAT((r.out + r.err), HasSubstr("weather subsets drawn equally often"));
   // --export-only writes the checkpoint's weights without training; it needs --resume.
   r = riw::test::runCli("train --data " + dir.path() + " --resume " + out + ".ckpt --out " + dir.file("e.pt") + " --export-only");
   ASSERT_EQ(r.exit_code, 0) << (r.out + r.err);

@@ -6,9 +6,14 @@
 #include <riw/riwnet/trainer.hpp>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
+
+#include "test_support.hpp"
 
 namespace riw::riwnet {
 namespace {
@@ -99,6 +104,69 @@ TEST(BatchIndices, EveryEpochVisitsEverySampleOnce) {
   std::set<std::vector<size_t>> orders;
   for (uint64_t seed = 0; seed < 5; ++seed) orders.insert(batchIndices(n, 7, 0, seed));
   EXPECT_GT(orders.size(), 1u);  // the seed changes the order
+}
+
+/// A synth-dataset root with one 2-frame sequence in every variant (6 x 2 training samples;
+/// subset lists all and fog).
+void writeSixVariantRoot(const std::string& root) {
+  namespace fs = std::filesystem;
+  const std::vector<std::string> variants = {"clear", "fog", "rain", "sunset", "morning", "overcast"};
+  fs::create_directories(root + "/subsets");
+  std::ofstream(root + "/dataset.json") << "{}\n";
+  std::ofstream list(root + "/subsets/all_train.txt"), fog_list(root + "/subsets/fog_train.txt");
+  const cv::Mat image(4, 6, CV_8UC3, cv::Scalar(90, 90, 90));
+  const cv::Mat mask = cv::Mat::zeros(4, 6, CV_16UC1);
+  for (const std::string& v : variants) {
+    const std::string dir = root + "/sequences/00/" + (v == "clear" ? "image_2" : "image_2_" + v);
+    fs::create_directories(dir);
+    fs::create_directories(root + "/sequences/00/moving_masks_2");
+    for (const char* frame : {"000000", "000001"}) {
+      cv::imwrite(dir + "/" + frame + ".png", image);
+      cv::imwrite(root + "/sequences/00/moving_masks_2/" + frame + ".png", mask);
+      list << "00 " << frame << " " << v << "\n";
+      if (v == "fog") fog_list << "00 " << frame << " fog\n";
+    }
+  }
+}
+
+TEST(SamplingPool, BalancedSubsetsAreDrawnEquallyOften) {
+  EXPECT_EQ(subsetOfVariant("morning"), "illumination");
+  EXPECT_EQ(subsetOfVariant("fog"), "fog");
+  riw::test::TempDir dir;
+  writeSixVariantRoot(dir.path());
+  const SegmentationDataset data = SegmentationDataset::open(dir.path());
+  ASSERT_EQ(data.size(), 12u);
+  const std::vector<size_t> plain = samplingPool(data, false);
+  ASSERT_EQ(plain.size(), 12u);
+  for (size_t i = 0; i < plain.size(); ++i) EXPECT_EQ(plain[i], i);
+  // clear, fog, rain: 2 samples each, illumination 6 -> each of the first three repeated
+  // round(6 / 2) = 3 times, each illumination sample once: 6 draws per subset of 24.
+  std::map<std::string, size_t> draws;
+  std::map<size_t, size_t> repeats;
+  const std::vector<size_t> balanced = samplingPool(data, true);
+  for (size_t i : balanced) {
+    ++draws[subsetOfVariant(data.sample(i).variant)];
+    ++repeats[i];
+  }
+  ASSERT_EQ(balanced.size(), 24u);
+  for (const char* subset : {"clear", "fog", "rain", "illumination"}) EXPECT_EQ(draws[subset], 6u) << subset;
+  for (const auto& [i, n] : repeats)
+    EXPECT_EQ(n, subsetOfVariant(data.sample(i).variant) == "illumination" ? 1u : 3u) << data.sample(i).variant;
+  // One subset alone: nothing to balance.
+  SegmentationDatasetOptions fog_only;
+  fog_only.subset = "fog";
+  EXPECT_EQ(samplingPool(SegmentationDataset::open(dir.path(), fog_only), true).size(), 2u);
+}
+
+TEST(TrainConfig, BalanceSubsetsRoundTripsThroughYaml) {
+  TrainConfig c;
+  EXPECT_FALSE(c.balance_subsets);
+  c.balance_subsets = true;
+  const TrainConfig back = TrainConfig::fromYaml(ConfigReader::fromString(c.toYaml(), "t.yaml").section("train"));
+  EXPECT_TRUE(back.balance_subsets);
+  EXPECT_EQ(back.toYaml(), c.toYaml());
+  EXPECT_THROW(TrainConfig::fromYaml(ConfigReader::fromString("train:\n  balance_subsets: maybe\n", "t.yaml").section("train")),
+               Error);
 }
 
 /// A 12x8 pair: image t has a red square at (2..5, 2..5) with id 3, a blue one at (8, 1) id 7.

@@ -33,6 +33,7 @@ TrainConfig TrainConfig::fromYaml(ConfigReader r) {
     if (!(f > 0 && f < 1)) r.failKey("decay_at", "'train.decay_at' holds fractions of the steps in (0, 1)");
   r.get("grad_clip", c.grad_clip, 0.0, 1e9).get("checkpoint_minutes", c.checkpoint_minutes, 0.0, 1e6);
   r.get("log_every", c.log_every, int64_t{1}, int64_t{1000000}).get("threads", c.threads, int64_t{0}, int64_t{1024});
+  r.get("balance_subsets", c.balance_subsets);
   ConfigReader a = r.section("augment");
   a.get("scale_min", c.augment.scale_min, 0.1, 4.0).get("scale_max", c.augment.scale_max, 0.1, 4.0);
   if (c.augment.scale_max < c.augment.scale_min) a.failKey("scale_max", "'train.augment.scale_max' < scale_min");
@@ -50,7 +51,8 @@ std::string TrainConfig::toYaml() const {
   for (size_t i = 0; i < decay_at.size(); ++i) s << (i ? ", " : "") << exact(decay_at[i]);
   s << "]\n  decay_factor: " << exact(decay_factor) << "\n  grad_clip: " << exact(grad_clip)
     << "\n  checkpoint_minutes: " << exact(checkpoint_minutes) << "\n  log_every: " << log_every
-    << "\n  threads: " << threads << "\n  augment:\n    scale_min: " << exact(augment.scale_min)
+    << "\n  threads: " << threads << "\n  balance_subsets: " << (balance_subsets ? "true" : "false")
+    << "\n  augment:\n    scale_min: " << exact(augment.scale_min)
     << "\n    scale_max: " << exact(augment.scale_max) << "\n    flip_probability: " << exact(augment.flip_probability)
     << "\n    brightness: " << exact(augment.brightness) << "\n    contrast: " << exact(augment.contrast)
     << "\n    saturation: " << exact(augment.saturation) << "\n    hue: " << exact(augment.hue) << "\n";

@@ -5,6 +5,7 @@
 #include <riw/riwnet/trainer.hpp>
 
 #include <algorithm>
+#include <map>
 #include <numeric>
 
 #include "checkpoint.hpp"
@@ -49,6 +50,23 @@ std::vector<size_t> batchIndices(size_t n, int64_t batch, int64_t step, uint64_t
   return out;
 }
 
+std::vector<size_t> samplingPool(const SegmentationDataset& data, bool balance_subsets) {
+  std::vector<size_t> pool(data.size());
+  std::iota(pool.begin(), pool.end(), size_t{0});
+  if (!balance_subsets) return pool;
+  std::map<std::string, size_t> count;
+  for (const auto& s : data.samples()) ++count[subsetOfVariant(s.variant)];
+  size_t largest = 0;
+  for (const auto& [subset, n] : count) largest = std::max(largest, n);
+  pool.clear();
+  for (size_t i = 0; i < data.size(); ++i) {
+    const size_t n = count[subsetOfVariant(data.sample(i).variant)];
+    const size_t repeats = std::max<size_t>(1, (largest + n / 2) / n);
+    pool.insert(pool.end(), repeats, i);
+  }
+  return pool;
+}
+
 std::string datasetFingerprint(const SegmentationDataset& data) {
   uint64_t h = 1469598103934665603ull;  // FNV-1a over every path and variant
   const auto feed = [&h](const std::string& s) {
@@ -70,6 +88,7 @@ Trainer::Trainer(const RiWNetConfig& net, const TrainConfig& train, Segmentation
     : train_(train), data_(std::move(data)), seed_(seed), model_(freshModel(net, seed)) {
   train_.validate();
   if (data_.empty()) throw Error("training: the dataset is empty");
+  pool_ = samplingPool(data_, train_.balance_subsets);
   sgd_ = std::make_unique<MomentumSgd>(trainableParameters(*model_), train_.momentum, train_.weight_decay);
 }
 
@@ -107,9 +126,9 @@ std::vector<TrainingExample> Trainer::loadBatch(int64_t step) const {
   const int w = static_cast<int>(net.input.width), h = static_cast<int>(net.input.height);
   const int pw = static_cast<int>(net.input.paddedWidth()), ph = static_cast<int>(net.input.paddedHeight());
   std::vector<TrainingExample> batch;
-  const auto indices = batchIndices(data_.size(), train_.batch, step, seed_);
+  const auto indices = batchIndices(pool_.size(), train_.batch, step, seed_);
   for (size_t j = 0; j < indices.size(); ++j) {
-    const SegmentationPair pair = data_.load(indices[j]);
+    const SegmentationPair pair = data_.load(pool_[indices[j]]);
     std::mt19937_64 rng(mixSeed(seed_, 0xA7ull + static_cast<uint64_t>(step), j));
     const AugmentDraw draw = drawAugment(train_.augment, w, h, rng);
     batch.push_back(applyAugment(pair.image_t, pair.image_t1, pair.mask_t, draw, w, h, pw, ph));

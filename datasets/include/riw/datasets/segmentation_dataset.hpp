@@ -17,6 +17,10 @@ namespace riw {
 /// The paper's weather subsets. illumination = sunset + morning + overcast.
 const std::vector<std::string>& segmentationSubsets();  // all, clear, fog, rain, illumination
 
+/// The subset a sample variant belongs to: sunset, morning and overcast -> illumination;
+/// clear, fog and rain -> themselves; any other variant names its own group.
+std::string subsetOfVariant(const std::string& variant);
+
 struct SegmentationSample {
   std::string image_t, image_t1;  // image paths
   std::string mask_t;             // moving-mask path (synth / KITTI layout), empty for VKITTI2

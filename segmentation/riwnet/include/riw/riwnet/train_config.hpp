@@ -34,6 +34,10 @@ struct TrainConfig {
   double checkpoint_minutes = 5.0;
   int64_t log_every = 20;         // steps between progress lines
   int64_t threads = 0;            // 0 = every core
+  /// Draw each of the paper's weather subsets (clear, fog, rain, illumination) equally often
+  /// instead of each sample equally often (synth-dataset has three illumination variants, so
+  /// mixed training otherwise sees fog in 1 of 6 draws).
+  bool balance_subsets = false;
   AugmentConfig augment;
 
   /// Reads the keys present in `reader` (the `train` section); errors name file and line.

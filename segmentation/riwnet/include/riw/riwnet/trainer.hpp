@@ -33,6 +33,11 @@ struct StepReport {
 /// Dataset indices of step `step`'s batch: consecutive slices of per-epoch permutations.
 std::vector<size_t> batchIndices(size_t dataset_size, int64_t batch, int64_t step, uint64_t seed);
 
+/// The sample indices an epoch draws from: every sample once, or with `balance_subsets` each
+/// sample repeated round(largest subset / its subset) times, so that every weather subset
+/// present (subsetOfVariant) is drawn about equally often.
+std::vector<size_t> samplingPool(const SegmentationDataset& data, bool balance_subsets);
+
 /// Identity of a dataset's sample list (count + hash of the paths), stored in checkpoints.
 std::string datasetFingerprint(const SegmentationDataset& data);
 
@@ -79,6 +84,7 @@ class Trainer {
 
   TrainConfig train_;
   SegmentationDataset data_;
+  std::vector<size_t> pool_;  // samplingPool(data_, train_.balance_subsets)
   uint64_t seed_;
   RiWNet model_{nullptr};
   std::unique_ptr<MomentumSgd> sgd_;
